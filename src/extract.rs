@@ -1,0 +1,572 @@
+//! VBSPC for one pass, end to end: time order -> gate track -> windows -> votes -> core points ->
+//! seeds -> grown and fitted tracks -> labels. `docs/algorithm.md` states every step and default.
+
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+
+use crate::error::{Error, Result};
+use crate::fit::{fit_piecewise, Piecewise};
+use crate::photons::Photons;
+use crate::stats::{band, ln_poisson_tail, mixture};
+use crate::vote::{partner_ranges, VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS};
+
+/// Every knob of the detector. The defaults are derived in `docs/algorithm.md`; none is tuned
+/// to a scenario.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// Detector single-shot precision (m): sets the vote tolerance; the fit re-estimates it.
+    pub jitter: f64,
+    /// Probability that a noise-only pass reports a target.
+    pub false_alarm: f64,
+    /// Chance probability at which an anchor's vote makes it a core point.
+    pub core_alpha: f64,
+    /// Fixed search window T (s); `None` = adaptive doubling from `min_pulses` pulse periods.
+    pub window: Option<f64>,
+    /// The first adaptive window, in pulse periods.
+    pub min_pulses: f64,
+    /// Curvature (acceleration) offsets searched, in velocity bins.
+    pub max_curv: u32,
+    /// Largest polynomial degree of a trajectory segment.
+    pub max_degree: usize,
+    /// Most targets reported per pass.
+    pub max_targets: usize,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            jitter: 0.01,
+            false_alarm: 1e-3,
+            core_alpha: 0.01,
+            window: None,
+            min_pulses: 16.0,
+            max_curv: 4,
+            max_degree: 3,
+            max_targets: 8,
+        }
+    }
+}
+
+/// A found target: its trajectory and what the mixture fit says of it.
+#[derive(Clone, Debug)]
+pub struct Track {
+    pub fit: Piecewise,
+    pub photons: usize,
+    /// Fitted spread of the signal about the trajectory (m).
+    pub sigma: f64,
+    /// Signal photons per pulse.
+    pub rate: f64,
+    /// Half-width of the band labelled signal (m).
+    pub band: f64,
+}
+
+/// What `extract` found in one pass.
+#[derive(Clone, Debug, Default)]
+pub struct Extraction {
+    /// Per input photon, in input order: 0 = noise, k = the k-th track.
+    pub labels: Vec<u32>,
+    pub tracks: Vec<Track>,
+    /// The search window T that found the tracks (s), if any did.
+    pub window: Option<f64>,
+    /// Stage name and seconds.
+    pub timings: Vec<(&'static str, f64)>,
+}
+
+/// One pass in time order with everything derived from it; read-only once built.
+struct Pass {
+    /// Input index of each time-ordered photon.
+    idx: Vec<u32>,
+    t: Vec<f64>,
+    r: Vec<f64>,
+    /// Range with the gate's motion removed: what the votes see.
+    y: Vec<f64>,
+    /// Pulse number (distinct epoch) of each photon.
+    pulse: Vec<u32>,
+    period: f64,
+    /// Noise photons per pulse per metre of gate.
+    rho: f64,
+    y_lo: f64,
+    y_hi: f64,
+}
+
+impl Pass {
+    fn new(photons: &Photons) -> Result<Pass> {
+        let n = photons.len();
+        for i in 0..n {
+            if !photons.t[i].is_finite() || !photons.range[i].is_finite() {
+                return Err(Error::new(format!(
+                    "photon {} has a non-finite epoch or range",
+                    i + 1
+                )));
+            }
+        }
+        let mut idx: Vec<u32> = (0..n as u32).collect();
+        idx.sort_by(|&a, &b| {
+            let (a, b) = (a as usize, b as usize);
+            photons.t[a]
+                .total_cmp(&photons.t[b])
+                .then(photons.range[a].total_cmp(&photons.range[b]))
+        });
+        let t: Vec<f64> = idx.iter().map(|&i| photons.t[i as usize]).collect();
+        let r: Vec<f64> = idx.iter().map(|&i| photons.range[i as usize]).collect();
+        let mut pulse = Vec::with_capacity(n);
+        let mut epochs: Vec<f64> = Vec::new();
+        for &x in &t {
+            if epochs.last() != Some(&x) {
+                epochs.push(x);
+            }
+            pulse.push(epochs.len() as u32 - 1);
+        }
+        let period = pulse_period(&epochs);
+        let y = match gate_track(&t, &r) {
+            Some(g) => t.iter().zip(&r).map(|(&t, &r)| r - g.eval(t)).collect(),
+            None => r.clone(),
+        };
+        let (y_lo, y_hi) = y
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+        let mut pass = Pass {
+            idx,
+            t,
+            r,
+            y,
+            pulse,
+            period,
+            rho: 0.0,
+            y_lo,
+            y_hi,
+        };
+        pass.rho = pass.noise_density(&[]);
+        Ok(pass)
+    }
+
+    fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Pulses fired over `[a, b]`, counting those that saw no photon.
+    fn pulses_in(&self, a: f64, b: f64) -> f64 {
+        (b - a) / self.period + 1.0
+    }
+
+    /// Photons per pulse per metre outside the given tracks, over the central 99 % of the gate
+    /// (a lone far photon must not dilute it).
+    fn noise_density(&self, claimed: &[bool]) -> f64 {
+        let mut y: Vec<f64> = (0..self.len())
+            .filter(|&i| !claimed.get(i).copied().unwrap_or(false))
+            .map(|i| self.y[i])
+            .collect();
+        if y.len() < 2 {
+            return 0.0;
+        }
+        y.sort_by(f64::total_cmp);
+        let q = |f: f64| y[((y.len() - 1) as f64 * f) as usize];
+        let width = (q(0.995) - q(0.005)).max(1e-6);
+        let inside = y.len() as f64 * 0.99;
+        inside / (self.pulses_in(self.t[0], self.t[self.len() - 1]) * width)
+    }
+}
+
+/// The firing period: the typical spacing of consecutive epochs that are one period apart.
+fn pulse_period(epochs: &[f64]) -> f64 {
+    let mut d: Vec<f64> = epochs
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|&d| d > 0.0)
+        .collect();
+    if d.is_empty() {
+        return 1.0;
+    }
+    d.sort_by(f64::total_cmp);
+    let near: Vec<f64> = d.iter().copied().filter(|&x| x < 1.5 * d[0]).collect();
+    near[near.len() / 2]
+}
+
+/// The range gate's motion from the envelope of all photons, or `None` for a fixed gate.
+/// Stations centre the gate on a prediction, so uniform noise moves with it; the mid-range of
+/// each block of photons tracks the gate's centre (its error falls as 1/n, not 1/sqrt(n)).
+fn gate_track(t: &[f64], r: &[f64]) -> Option<Piecewise> {
+    const BLOCK: usize = 16;
+    let (mut bt, mut bm, mut ext) = (Vec::new(), Vec::new(), Vec::new());
+    let mut i = 0;
+    while i < t.len() {
+        let mut j = (i + BLOCK).min(t.len());
+        while j < t.len() && t[j] == t[j - 1] {
+            j += 1;
+        }
+        if j - i >= BLOCK / 2 {
+            let (lo, hi) = r[i..j]
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+            bt.push(0.5 * (t[i] + t[j - 1]));
+            bm.push(0.5 * (lo + hi));
+            ext.push(hi - lo);
+        }
+        i = j;
+    }
+    if bt.len() < 8 {
+        return None;
+    }
+    let g = fit_piecewise(&bt, &bm, None, 3, 8)?;
+    let (lo, hi) = bt
+        .iter()
+        .map(|&x| g.eval(x))
+        .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    ext.sort_by(f64::total_cmp);
+    // A gate that moves less than half its width is fixed; detrending it would only add the
+    // envelope's own noise to the signal.
+    (hi - lo > 0.5 * ext[ext.len() / 2]).then_some(g)
+}
+
+/// The votes of one window length: the quantised input, the parameters and the per-anchor output.
+struct Votes {
+    params: VoteParams,
+    q_r: f64,
+    out: VoteOutput,
+}
+
+/// Integer time and range of every photon for a window `w` (s): 2048 time quanta per window,
+/// range quanta a quarter of the bin width (or coarser, so that products stay inside i32).
+fn quantise(pass: &Pass, w: f64, cfg: &Config) -> Result<(Vec<i32>, Vec<i32>, VoteParams, f64)> {
+    let q_t = w / 2048.0;
+    let span = (pass.t[pass.len() - 1] - pass.t[0]) / q_t;
+    if span > i32::MAX as f64 / 2.0 {
+        return Err(Error::new(format!(
+            "a pass of {:.0} s is too long for a {w} s search window; split the input into passes",
+            pass.t[pass.len() - 1] - pass.t[0]
+        )));
+    }
+    let bw_m = 2.0 * cfg.jitter;
+    let extent = (pass.y_hi - pass.y_lo).max(bw_m);
+    let q_r = (bw_m / 4.0).max(extent / (1u32 << 20) as f64);
+    let bin_width = ((bw_m / q_r).round() as u32).max(1);
+    // Velocities up to a quarter of the gate per window: a faster target crosses the gate too
+    // quickly to be seen in more than one window.
+    let d_max = extent / 8.0 / q_r;
+    let n_bins = ((2.0 * (d_max / bin_width as f64).ceil()) as u32 + 2).clamp(16, MAX_BINS) & !1;
+    let tq = pass
+        .t
+        .iter()
+        .map(|&x| ((x - pass.t[0]) / q_t).round() as i32)
+        .collect();
+    let yq = pass
+        .y
+        .iter()
+        .map(|&v| ((v - pass.y_lo) / q_r).round() as i32)
+        .collect();
+    let params = VoteParams {
+        n_bins,
+        bin_width,
+        half: 1024,
+        min_dt: 256,
+        max_curv: cfg.max_curv,
+        n_anchors: 0,
+        _pad: [0; 2],
+    };
+    Ok((tq, yq, params, q_r))
+}
+
+fn run_votes(
+    tq: Vec<i32>,
+    yq: Vec<i32>,
+    anchor: Vec<u32>,
+    mut params: VoteParams,
+    backend: &dyn VoteBackend,
+) -> Result<VoteOutput> {
+    let part = partner_ranges(&tq, &anchor, params.half, params.min_dt);
+    params.n_anchors = anchor.len() as u32;
+    backend.vote(
+        &params,
+        &VoteInput {
+            tq,
+            yq,
+            anchor,
+            part,
+        },
+    )
+}
+
+/// The vote score that chance alone reaches with probability `alpha`, from the same votes on
+/// the pass with every pulse's photons shifted by a random offset (wrapping inside the gate):
+/// tracks are destroyed, rates and the gate's shape are kept.
+fn null_threshold(
+    pass: &Pass,
+    tq: &[i32],
+    yq: &[i32],
+    params: VoteParams,
+    alpha: f64,
+    backend: &dyn VoteBackend,
+) -> Result<u32> {
+    const SAMPLES: usize = 20_000;
+    let n = tq.len();
+    let stride = n.div_ceil(SAMPLES).max(1);
+    let repeats = SAMPLES.div_ceil(n).min(16);
+    let span = yq.iter().copied().max().unwrap_or(0) as i64 + 1;
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(0x7670_6263);
+    let mut scores = Vec::new();
+    for _ in 0..repeats {
+        let n_pulses = pass.pulse[n - 1] as usize + 1;
+        let shift: Vec<i64> = (0..n_pulses).map(|_| rng.gen_range(0..span)).collect();
+        let ys: Vec<i32> = (0..n)
+            .map(|j| ((yq[j] as i64 + shift[pass.pulse[j] as usize]) % span) as i32)
+            .collect();
+        let anchors: Vec<u32> = (0..n as u32).step_by(stride).collect();
+        scores.extend(run_votes(tq.to_vec(), ys, anchors, params, backend)?.score);
+    }
+    scores.sort_unstable();
+    let allowed = (alpha * scores.len() as f64).floor() as usize;
+    // Fewer samples than 1/alpha cannot resolve the tail: demand more than the null ever gave.
+    Ok(if allowed == 0 {
+        scores.last().copied().unwrap_or(0) + 1
+    } else {
+        scores[scores.len() - allowed] + 1
+    }
+    .max(1))
+}
+
+fn vote(pass: &Pass, w: f64, cfg: &Config, backend: &dyn VoteBackend) -> Result<(Votes, u32)> {
+    let (tq, yq, params, q_r) = quantise(pass, w, cfg)?;
+    let threshold = null_threshold(pass, &tq, &yq, params, cfg.core_alpha, backend)?;
+    let anchors = (0..pass.len() as u32).collect();
+    let out = run_votes(tq, yq, anchors, params, backend)?;
+    Ok((Votes { params, q_r, out }, threshold))
+}
+
+/// Core points (score at or above the null threshold) linked into seeds: two cores join when
+/// each lies on the other's voted line within the tolerance. Seeds come back strongest first.
+fn seeds(pass: &Pass, votes: &Votes, threshold: u32, w: f64, cfg: &Config) -> Vec<Vec<usize>> {
+    let p = &votes.params;
+    let cores: Vec<usize> = (0..pass.len())
+        .filter(|&i| votes.out.score[i] >= threshold)
+        .collect();
+    let slope = |i: usize| {
+        let (k, _) = p.decode(votes.out.rank[i]);
+        let d = ((k as i64 - (p.n_bins / 2) as i64) as f64 + 0.5) * p.bin_width as f64 * votes.q_r;
+        d / (0.5 * w)
+    };
+    let slopes: Vec<f64> = cores.iter().map(|&i| slope(i)).collect();
+    let tol = 3.0 * 2.0 * cfg.jitter;
+    let mut parent: Vec<usize> = (0..cores.len()).collect();
+    fn root(parent: &mut [usize], mut a: usize) -> usize {
+        while parent[a] != a {
+            parent[a] = parent[parent[a]];
+            a = parent[a];
+        }
+        a
+    }
+    for a in 0..cores.len() {
+        let (ia, ta) = (cores[a], pass.t[cores[a]]);
+        for b in a + 1..cores.len() {
+            let ib = cores[b];
+            let dt = pass.t[ib] - ta;
+            if dt > 0.5 * w {
+                break;
+            }
+            let s = 0.5 * (slopes[a] + slopes[b]);
+            if (pass.y[ib] - pass.y[ia] - s * dt).abs() <= tol {
+                let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+                parent[ra.max(rb)] = ra.min(rb);
+            }
+        }
+    }
+    let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    for a in 0..cores.len() {
+        let r = root(&mut parent, a);
+        groups.entry(r).or_default().push(cores[a]);
+    }
+    let mut out: Vec<Vec<usize>> = groups.into_values().filter(|g| g.len() >= 3).collect();
+    let weight = |g: &Vec<usize>| g.iter().map(|&i| votes.out.score[i] as u64).sum::<u64>();
+    out.sort_by(|a, b| weight(b).cmp(&weight(a)).then(a[0].cmp(&b[0])));
+    out
+}
+
+/// Grows a seed along its track: fit, extend the span by the prediction, keep the photons where
+/// the signal density beats the noise density (the mixture's posterior), refit; until nothing
+/// changes. The spread stays at the configured jitter while growing; once the track stands
+/// still it is fitted freely, and the band follows from it.
+fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>, Track)> {
+    let mut members: Vec<usize> = seed.to_vec();
+    let mut sigma = cfg.jitter;
+    let mut free_steps = 0;
+    let (t_first, t_last) = (pass.t[0], pass.t[pass.len() - 1]);
+    for _ in 0..100 {
+        let (a, b) = (pass.t[members[0]], pass.t[members[members.len() - 1]]);
+        let free = free_steps > 0;
+        // A short stretch of track cannot tell a curve from noise: allow one more degree for
+        // each fourfold growth of the span beyond the window.
+        let max_deg = (1 + ((b - a) / (4.0 * w)).max(1.0).log(4.0) as usize).min(cfg.max_degree);
+        let fit = track_fit(pass, &members, max_deg)?;
+        let reach = if free {
+            0.0
+        } else {
+            (2.0 * w).max(0.5 * (b - a))
+        };
+        let (lo_t, hi_t) = ((a - reach).max(t_first), (b + reach).min(t_last));
+        let lo = pass.t.partition_point(|&x| x < lo_t);
+        let hi = pass.t.partition_point(|&x| x <= hi_t);
+        let (mut cand, mut res, mut scale) = (Vec::new(), Vec::new(), Vec::new());
+        for i in lo..hi {
+            let seg = fit.segment(pass.t[i]);
+            // Beyond the fitted span the prediction is less certain: judge the residual in
+            // units of the prediction's own spread, so the track can grow into it.
+            let widen = (1.0 + seg.fit.poly.leverage(pass.t[i])).sqrt();
+            let e = (pass.r[i] - seg.fit.poly.eval(pass.t[i])) / widen;
+            if e.abs() <= 6.0 * sigma {
+                cand.push(i);
+                res.push(e);
+                scale.push(widen);
+            }
+        }
+        let m = mixture(
+            &res,
+            Some(&scale),
+            pass.pulses_in(lo_t, hi_t),
+            pass.rho,
+            sigma,
+            free,
+        );
+        let next: Vec<usize> = cand
+            .iter()
+            .zip(&m.w)
+            .filter(|(_, &wi)| wi >= 0.5)
+            .map(|(&i, _)| i)
+            .collect();
+        if std::env::var_os("VBSPC_DEBUG").is_some() {
+            eprintln!(
+                "grow: {} -> {} members, span {:.2}..{:.2}, sigma {:.4}, p {:.3}, deg {:?}",
+                members.len(),
+                next.len(),
+                a,
+                b,
+                m.sigma,
+                m.p,
+                fit.segments
+                    .iter()
+                    .map(|s| s.fit.poly.degree())
+                    .collect::<Vec<_>>()
+            );
+        }
+        if next.len() < cfg.max_degree + 2 {
+            return None;
+        }
+        let grew = pass.t[next[0]] < a || pass.t[next[next.len() - 1]] > b;
+        let settled = next == members;
+        members = next;
+        sigma = m.sigma;
+        if free {
+            free_steps += 1;
+        } else if !grew {
+            free_steps = 1;
+        }
+        // The free fit converges in a few steps; a set that flips between two states is done.
+        if free && (settled || free_steps > 8) {
+            let fit = track_fit(pass, &members, cfg.max_degree)?;
+            let half_band = band(m.sigma, m.p, pass.rho)
+                .unwrap_or(0.0)
+                .min(6.0 * m.sigma);
+            return Some((
+                members.clone(),
+                Track {
+                    fit,
+                    photons: members.len(),
+                    sigma: m.sigma,
+                    rate: m.p,
+                    band: half_band,
+                },
+            ));
+        }
+    }
+    None
+}
+
+/// The trajectory through a track's photons: piecewise, degree by BIC, in absolute range.
+fn track_fit(pass: &Pass, members: &[usize], max_deg: usize) -> Option<Piecewise> {
+    let t: Vec<f64> = members.iter().map(|&i| pass.t[i]).collect();
+    let r: Vec<f64> = members.iter().map(|&i| pass.r[i]).collect();
+    fit_piecewise(&t, &r, None, max_deg, 2 * (max_deg + 2))
+}
+
+/// Is this many photons in the band more than noise gives by chance, with `trials` places tried?
+fn significant(pass: &Pass, members: &[usize], track: &Track, alpha: f64) -> bool {
+    let (a, b) = (pass.t[members[0]], pass.t[members[members.len() - 1]]);
+    let mu = pass.rho * 2.0 * track.band * pass.pulses_in(a, b);
+    let trials = pass.len().max(1) as f64;
+    ln_poisson_tail(members.len() as u64, mu) < (alpha / trials).ln()
+}
+
+/// VBSPC over all photons of one pass.
+pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Result<Extraction> {
+    let mut timings = Vec::new();
+    let clock = Instant::now();
+    let mut labels = vec![0u32; photons.len()];
+    if photons.len() < 2 * (cfg.max_degree + 2) {
+        return Ok(Extraction {
+            labels,
+            ..Default::default()
+        });
+    }
+    let pass = Pass::new(photons)?;
+    timings.push(("prepare", clock.elapsed().as_secs_f64()));
+    let duration = pass.t[pass.len() - 1] - pass.t[0];
+    let mut w = cfg
+        .window
+        .unwrap_or(cfg.min_pulses * pass.period)
+        .min(duration.max(pass.period));
+    let mut found: Vec<(Vec<usize>, Track)> = Vec::new();
+    let mut window = None;
+    loop {
+        let clock = Instant::now();
+        let (votes, threshold) = vote(&pass, w, cfg, backend)?;
+        timings.push(("vote", clock.elapsed().as_secs_f64()));
+        let clock = Instant::now();
+        let mut claimed = vec![false; pass.len()];
+        for seed in seeds(&pass, &votes, threshold, w, cfg) {
+            if found.len() >= cfg.max_targets {
+                break;
+            }
+            if seed.iter().filter(|&&i| claimed[i]).count() * 2 >= seed.len() {
+                continue;
+            }
+            let Some((members, track)) = grow(&pass, &seed, w, cfg) else {
+                continue;
+            };
+            let shared = members.iter().filter(|&&i| claimed[i]).count();
+            if shared * 2 >= members.len() || !significant(&pass, &members, &track, cfg.false_alarm)
+            {
+                continue;
+            }
+            for &i in &members {
+                claimed[i] = true;
+            }
+            found.push((members, track));
+        }
+        timings.push(("cluster+fit", clock.elapsed().as_secs_f64()));
+        // Algorithm 1, step 3: double T while nothing is found, up to the whole pass.
+        if !found.is_empty() || cfg.window.is_some() || w >= duration {
+            if !found.is_empty() {
+                window = Some(w);
+            }
+            break;
+        }
+        w = (2.0 * w).min(duration);
+    }
+    // A photon inside two tracks' bands goes to the one it fits best, in units of that spread.
+    let mut best = vec![f64::INFINITY; pass.len()];
+    for (k, (members, track)) in found.iter().enumerate() {
+        for &i in members {
+            let z = (pass.r[i] - track.fit.eval(pass.t[i])).abs() / track.sigma;
+            if z < best[i] {
+                best[i] = z;
+                labels[pass.idx[i] as usize] = k as u32 + 1;
+            }
+        }
+    }
+    let tracks = found.into_iter().map(|(_, t)| t).collect();
+    Ok(Extraction {
+        labels,
+        tracks,
+        window,
+        timings,
+    })
+}

@@ -1,0 +1,111 @@
+//! Whole-file jobs behind the CLI: read a photon CSV or a CRD file, extract each pass, write the
+//! labels, trajectories and (for CRD) the re-flagged file.
+
+use std::path::{Path, PathBuf};
+
+use crate::crd;
+use crate::error::Result;
+use crate::extract::{extract, Config, Extraction};
+use crate::output::{write_atomically, Trajectories};
+use crate::photons::Photons;
+use crate::table;
+use crate::vote::VoteBackend;
+
+/// Where `extract` writes.
+#[derive(Clone, Debug, Default)]
+pub struct Outputs {
+    pub labels: PathBuf,
+    pub trajectories: Option<PathBuf>,
+    pub crd_out: Option<PathBuf>,
+}
+
+/// What one input gave, pass by pass.
+pub struct Report {
+    pub passes: Vec<(String, usize, Extraction)>,
+}
+
+/// Extracts every pass of `input` and writes `out`. Target ids run on across passes.
+pub fn extract_file(
+    input: &Path,
+    out: &Outputs,
+    cfg: &Config,
+    backend: &dyn VoteBackend,
+    lenient: bool,
+) -> Result<Report> {
+    if crd::is_crd_path(input) {
+        extract_crd(input, out, cfg, backend, lenient)
+    } else {
+        let photons = table::read_photons(input)?;
+        let ex = extract(&photons, cfg, backend)?;
+        table::write_labels(input, &out.labels, &ex.labels)?;
+        if let Some(p) = &out.trajectories {
+            Trajectories::from_tracks(&ex.tracks, 1).write(p)?;
+        }
+        Ok(Report {
+            passes: vec![(input.display().to_string(), photons.len(), ex)],
+        })
+    }
+}
+
+fn extract_crd(
+    input: &Path,
+    out: &Outputs,
+    cfg: &Config,
+    backend: &dyn VoteBackend,
+    lenient: bool,
+) -> Result<Report> {
+    let (file, _warnings) = crd::read(input, lenient)?;
+    let mut passes = Vec::new();
+    let mut trajectories = Trajectories {
+        targets: Vec::new(),
+    };
+    let (mut rows, mut next_id) = (Vec::new(), 1u32);
+    for pass in &file.passes {
+        let photons = Photons {
+            t: pass.t.clone(),
+            range: pass.range.clone(),
+        };
+        let mut ex = extract(&photons, cfg, backend)?;
+        for l in ex.labels.iter_mut().filter(|l| **l != 0) {
+            *l += next_id - 1;
+        }
+        trajectories
+            .targets
+            .extend(Trajectories::from_tracks(&ex.tracks, next_id).targets);
+        next_id += ex.tracks.len() as u32;
+        for i in 0..pass.t.len() {
+            rows.push((
+                pass.t[i],
+                pass.range[i],
+                pass.flag[i],
+                ex.labels[i],
+                pass.line[i],
+            ));
+        }
+        passes.push((
+            format!("{} {} {}", pass.station, pass.target, pass.start),
+            pass.t.len(),
+            ex,
+        ));
+    }
+    write_atomically(&out.labels, |w| {
+        writeln!(w, "t,range,station_flag,line,target")?;
+        for (t, r, f, l, line) in &rows {
+            writeln!(w, "{t:.9},{r:.6},{f},{line},{l}")?;
+        }
+        Ok(())
+    })?;
+    if let Some(p) = &out.trajectories {
+        trajectories.write(p)?;
+    }
+    if let Some(p) = &out.crd_out {
+        let text = std::fs::read_to_string(input).map_err(|e| crate::error::Error::io(input, e))?;
+        let flags: Vec<u8> = rows
+            .iter()
+            .map(|row| if row.3 != 0 { 2 } else { 1 })
+            .collect();
+        let text = crd::rewrite_flags(input, &text, &flags)?;
+        write_atomically(p, |w| w.write_all(text.as_bytes()))?;
+    }
+    Ok(Report { passes })
+}

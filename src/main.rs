@@ -1,0 +1,391 @@
+//! The `vbspc` command line: a thin layer over the library.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+
+use vbspc::backend::{self, Choice};
+use vbspc::error::{Error, Result};
+use vbspc::extract::{extract, Config};
+use vbspc::job::{extract_file, Outputs};
+use vbspc::output::{write_atomically, Trajectories};
+use vbspc::score::{classify, with_trajectories, Score};
+use vbspc::sim::{simulate, Scenario, Simulation};
+use vbspc::table;
+
+#[derive(Parser)]
+#[command(
+    name = "vbspc",
+    version,
+    about = "Range trajectories of space debris from single-photon lidar data buried in noise"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Label every photon of a CSV (t, range) or CRD full-rate file as noise or target k.
+    Extract {
+        input: PathBuf,
+        /// LABELS.csv: every input row and column plus `target` (0 = noise).
+        #[arg(long, short)]
+        output: PathBuf,
+        /// TRAJ.json: the fitted trajectories as polynomial segments.
+        #[arg(long)]
+        trajectories: Option<PathBuf>,
+        /// For CRD input: a copy of the file with filter flags set from the labels.
+        #[arg(long)]
+        crd_out: Option<PathBuf>,
+        /// Count malformed CRD records as warnings instead of failing.
+        #[arg(long)]
+        lenient: bool,
+        /// Print stage times.
+        #[arg(long)]
+        timings: bool,
+        #[command(flatten)]
+        run: RunArgs,
+    },
+    /// Simulate a pass: photons with a `truth` column, and the truth as JSON.
+    Simulate {
+        /// A named scene (see --list), or the Table 1 scene.
+        #[arg(long, default_value = "table1")]
+        preset: String,
+        /// A TOML scenario file instead of a preset.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Override the scenario's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        #[arg(long, short)]
+        output: Option<PathBuf>,
+        /// truth.json: the scenario with its true polynomials.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// List the presets and exit.
+        #[arg(long)]
+        list: bool,
+    },
+    /// Score labels against a simulated truth (the `truth` column).
+    Score {
+        /// Photon CSV with a `truth` column (as `simulate` writes it).
+        photons: PathBuf,
+        /// LABELS.csv with a `target` column.
+        labels: PathBuf,
+        /// truth.json from `simulate`, for trajectory errors.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// TRAJ.json from `extract`.
+        #[arg(long)]
+        trajectories: Option<PathBuf>,
+    },
+    /// Simulate the paper's Table 1 scene, extract and score it: the built-in example.
+    Demo {
+        #[arg(long, default_value = "table1")]
+        preset: String,
+        #[command(flatten)]
+        run: RunArgs,
+    },
+}
+
+#[derive(Args, Clone)]
+struct RunArgs {
+    /// Where the votes run.
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: Choice,
+    /// GPU adapter name (substring); also WGPU_ADAPTER_NAME.
+    #[arg(long)]
+    adapter: Option<String>,
+    /// The method; only VBSPC exists so far.
+    #[arg(long, default_value = "vbspc", value_parser = ["vbspc"])]
+    method: String,
+    /// Detector single-shot precision (m): the vote tolerance.
+    #[arg(long, default_value_t = Config::default().jitter)]
+    jitter: f64,
+    /// Probability that a noise-only pass reports a target.
+    #[arg(long, default_value_t = Config::default().false_alarm)]
+    false_alarm: f64,
+    /// Fixed search window T (s) instead of adaptive doubling.
+    #[arg(long)]
+    window: Option<f64>,
+    /// Largest polynomial degree per trajectory segment.
+    #[arg(long, default_value_t = Config::default().max_degree)]
+    max_degree: usize,
+}
+
+impl RunArgs {
+    fn config(&self) -> Result<Config> {
+        let positive = |v: f64, name: &str| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(Error::new(format!(
+                    "--{name} must be a positive number, not {v}"
+                )))
+            }
+        };
+        positive(self.jitter, "jitter")?;
+        if !(self.false_alarm > 0.0 && self.false_alarm < 1.0) {
+            return Err(Error::new("--false-alarm must lie between 0 and 1"));
+        }
+        if let Some(w) = self.window {
+            positive(w, "window")?;
+        }
+        if !(1..=5).contains(&self.max_degree) {
+            return Err(Error::new("--max-degree must be 1 to 5"));
+        }
+        Ok(Config {
+            jitter: self.jitter,
+            false_alarm: self.false_alarm,
+            window: self.window,
+            max_degree: self.max_degree,
+            ..Config::default()
+        })
+    }
+
+    fn backend(&self) -> Result<Box<dyn vbspc::vote::VoteBackend>> {
+        backend::select(self.backend, self.adapter.as_deref(), &mut |m| {
+            eprintln!("{m}")
+        })
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn scenario(preset: &str, file: Option<&Path>, seed: Option<u64>) -> Result<Scenario> {
+    let mut sc = match file {
+        Some(p) => {
+            Scenario::from_toml(p, &std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?)?
+        }
+        None => Scenario::preset(preset).ok_or_else(|| {
+            Error::new(format!(
+                "no preset '{preset}'; presets: {}",
+                Scenario::PRESETS.join(", ")
+            ))
+        })?,
+    };
+    if let Some(s) = seed {
+        sc.seed = s;
+    }
+    sc.validate().map_err(Error::new)?;
+    Ok(sc)
+}
+
+fn write_simulation(sim: &Simulation, path: &Path) -> Result<()> {
+    let p = &sim.photons;
+    table::write_columns(
+        path,
+        &["t", "range", "truth"],
+        &[
+            &|i| format!("{:.9}", p.t[i]),
+            &|i| format!("{:.6}", p.range[i]),
+            &|i| sim.truth[i].to_string(),
+        ],
+        p.len(),
+    )
+}
+
+fn write_truth(sc: &Scenario, sim: &Simulation, path: &Path) -> Result<()> {
+    let v = serde_json::json!({
+        "scenario": sc, "t0": sc.reference_epoch(), "lam": sim.lam, "n_pulses": sim.n_pulses,
+        "n_photons": sim.photons.len(), "n_signal": sim.truth.iter().filter(|&&k| k != 0).count(),
+    });
+    write_atomically(path, |w| {
+        serde_json::to_writer_pretty(w, &v).map_err(std::io::Error::other)
+    })
+}
+
+fn print_score(s: &Score) {
+    println!(
+        "photons {}  signal {}  recall {:.3}  precision {:.3}  accuracy {:.4}  F1 {:.3}",
+        s.photons, s.signal, s.recall, s.precision, s.accuracy, s.f1
+    );
+    if let (Some(a), Some(b)) = (s.fit_rms_m, s.oracle_fit_rms_m) {
+        println!(
+            "trajectory RMS error {:.2} mm (least squares on the true signal photons: {:.2} mm)",
+            a * 1e3,
+            b * 1e3
+        );
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Extract {
+            input,
+            output,
+            trajectories,
+            crd_out,
+            lenient,
+            timings,
+            run,
+        } => {
+            let cfg = run.config()?;
+            let backend = run.backend()?;
+            let out = Outputs {
+                labels: output,
+                trajectories,
+                crd_out,
+            };
+            let report = extract_file(&input, &out, &cfg, backend.as_ref(), lenient)?;
+            for (name, n, ex) in &report.passes {
+                let found = ex.labels.iter().filter(|&&l| l != 0).count();
+                eprintln!(
+                    "{name}: {n} photons, {} target(s), {found} signal photons, backend {}",
+                    ex.tracks.len(),
+                    backend.name()
+                );
+                if timings {
+                    for (stage, s) in &ex.timings {
+                        eprintln!("  {stage:<12} {:8.2} ms", s * 1e3);
+                    }
+                }
+            }
+            Ok(())
+        }
+        Command::Simulate {
+            preset,
+            scenario: file,
+            seed,
+            output,
+            truth,
+            list,
+        } => {
+            if list {
+                println!("{}", Scenario::PRESETS.join("\n"));
+                return Ok(());
+            }
+            let sc = scenario(&preset, file.as_deref(), seed)?;
+            let output = output.ok_or_else(|| Error::new("simulate needs --output PHOTONS.csv"))?;
+            let sim = simulate(&sc);
+            write_simulation(&sim, &output)?;
+            if let Some(p) = truth {
+                write_truth(&sc, &sim, &p)?;
+            }
+            let signal = sim.truth.iter().filter(|&&k| k != 0).count();
+            eprintln!(
+                "{} pulses, {} photons ({signal} signal), noise {:.3} per pulse",
+                sim.n_pulses,
+                sim.photons.len(),
+                sim.lam
+            );
+            Ok(())
+        }
+        Command::Score {
+            photons,
+            labels,
+            truth,
+            trajectories,
+        } => {
+            let truth_col = read_u32_column(&photons, "truth")?;
+            let label_col = read_u32_column(&labels, "target")?;
+            if truth_col.len() != label_col.len() {
+                return Err(Error::file(
+                    &labels,
+                    format!(
+                        "{} rows, but {} has {}",
+                        label_col.len(),
+                        photons.display(),
+                        truth_col.len()
+                    ),
+                ));
+            }
+            let mut s = classify(&truth_col, &label_col);
+            if let (Some(tp), Some(jp)) = (truth, trajectories) {
+                let v: serde_json::Value = read_json(&tp)?;
+                let sc: Scenario = serde_json::from_value(v["scenario"].clone())
+                    .map_err(|e| Error::file(&tp, e.to_string()))?;
+                let traj: Trajectories = read_json(&jp)?;
+                let ph = table::read_photons(&photons)?;
+                s = with_trajectories(
+                    s,
+                    &ph,
+                    &truth_col,
+                    &label_col,
+                    &traj,
+                    &sc.targets,
+                    sc.reference_epoch(),
+                );
+            }
+            print_score(&s);
+            Ok(())
+        }
+        Command::Demo { preset, run } => {
+            let cfg = run.config()?;
+            let backend = run.backend()?;
+            let sc = scenario(&preset, None, None)?;
+            let sim = simulate(&sc);
+            println!(
+                "scene '{preset}': {} Hz for {} s, P_s {}, noise {:.2} photons per pulse: {} photons ({} signal)",
+                sc.rep_rate,
+                sc.duration,
+                sc.ps,
+                sim.lam,
+                sim.photons.len(),
+                sim.truth.iter().filter(|&&k| k != 0).count()
+            );
+            let clock = std::time::Instant::now();
+            let ex = extract(&sim.photons, &cfg, backend.as_ref())?;
+            let ms = clock.elapsed().as_secs_f64() * 1e3;
+            println!(
+                "VBSPC on the {} backend: {} target(s) in {ms:.1} ms, search window T = {}",
+                backend.name(),
+                ex.tracks.len(),
+                ex.window.map_or("-".into(), |w| format!("{w:.2} s"))
+            );
+            let traj = Trajectories::from_tracks(&ex.tracks, 1);
+            let s = with_trajectories(
+                classify(&sim.truth, &ex.labels),
+                &sim.photons,
+                &sim.truth,
+                &ex.labels,
+                &traj,
+                &sc.targets,
+                sc.reference_epoch(),
+            );
+            print_score(&s);
+            Ok(())
+        }
+    }
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    serde_json::from_str(&text).map_err(|e| Error::at(path, e.line(), None, e.to_string()))
+}
+
+fn read_u32_column(path: &Path, name: &str) -> Result<Vec<u32>> {
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::file(path, e.to_string()))?;
+    let headers = rdr
+        .headers()
+        .map_err(|e| Error::file(path, e.to_string()))?
+        .clone();
+    let c = headers
+        .iter()
+        .position(|h| h.trim() == name)
+        .ok_or_else(|| Error::at(path, 1, Some(name), format!("no column '{name}'")))?;
+    let mut out = Vec::new();
+    for (k, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| Error::at(path, k + 2, None, e.to_string()))?;
+        let s = rec.get(c).unwrap_or("").trim();
+        out.push(s.parse::<u32>().map_err(|_| {
+            Error::at(
+                path,
+                k + 2,
+                Some(name),
+                format!("'{s}' is not a target number"),
+            )
+        })?);
+    }
+    Ok(out)
+}

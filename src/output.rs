@@ -1,0 +1,98 @@
+//! Output files: written to a temporary file beside the target and renamed into place, so a
+//! reader (or a crash) never sees half a file; and the trajectory JSON.
+
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::extract::Track;
+
+/// Runs `body` on a buffered temporary file in the target's folder, then renames it over
+/// `path`. On any error the temporary file is removed and `path` is untouched.
+pub fn write_atomically(
+    path: &Path,
+    body: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::file(path, "not a file name"))?;
+    let tmp = dir.join(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let file = std::fs::File::create(&tmp)?;
+        let mut w = BufWriter::new(file);
+        body(&mut w)?;
+        let file = w.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, e)
+    })
+}
+
+/// `TRAJ.json`: R(t) = sum coeffs[i] (t - t0)^i on [t_start, t_end].
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Trajectories {
+    pub targets: Vec<Target>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Target {
+    pub id: u32,
+    pub segments: Vec<SegmentOut>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SegmentOut {
+    pub t_start: f64,
+    pub t_end: f64,
+    pub t0: f64,
+    pub coeffs: Vec<f64>,
+    pub photons: usize,
+    pub rms_m: f64,
+}
+
+impl Trajectories {
+    /// Tracks numbered from `first_id`, in order.
+    pub fn from_tracks(tracks: &[Track], first_id: u32) -> Trajectories {
+        let targets = tracks
+            .iter()
+            .enumerate()
+            .map(|(k, tr)| Target {
+                id: first_id + k as u32,
+                segments: tr
+                    .fit
+                    .segments
+                    .iter()
+                    .map(|s| SegmentOut {
+                        t_start: s.t_start,
+                        t_end: s.t_end,
+                        t0: s.fit.poly.t0,
+                        coeffs: s.fit.poly.si_coeffs(),
+                        photons: s.fit.n,
+                        rms_m: (s.fit.rss / s.fit.n.max(1) as f64).sqrt(),
+                    })
+                    .collect(),
+            })
+            .collect();
+        Trajectories { targets }
+    }
+
+    pub fn write(&self, path: &Path) -> Result<()> {
+        write_atomically(path, |w| {
+            serde_json::to_writer_pretty(&mut *w, self).map_err(std::io::Error::other)?;
+            writeln!(w)
+        })
+    }
+}

@@ -1,0 +1,142 @@
+//! The paper's Recall, Accuracy and Precision, plus F1 (the figure that tells at low SNR, where
+//! calling everything noise already scores accuracy 0.99) and the fitted trajectory's RMS error
+//! against the truth.
+
+use serde::Serialize;
+
+use crate::fit::fit_poly;
+use crate::output::Trajectories;
+use crate::photons::Photons;
+use crate::sim::poly;
+
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct Score {
+    pub photons: usize,
+    pub signal: usize,
+    pub tp: usize,
+    pub fp: usize,
+    pub fn_: usize,
+    pub tn: usize,
+    pub recall: f64,
+    pub precision: f64,
+    pub accuracy: f64,
+    pub f1: f64,
+    /// Worst RMS (m) over true targets of our trajectory minus the truth, at the signal epochs.
+    pub fit_rms_m: Option<f64>,
+    /// The same for a least-squares fit of the true degree on the true signal photons.
+    pub oracle_fit_rms_m: Option<f64>,
+}
+
+fn ratio(a: usize, b: usize) -> f64 {
+    if b == 0 {
+        f64::NAN
+    } else {
+        a as f64 / b as f64
+    }
+}
+
+/// Signal/noise agreement of `labels` with `truth` (0 = noise, k = target k in both).
+pub fn classify(truth: &[u32], labels: &[u32]) -> Score {
+    let mut s = Score {
+        photons: truth.len(),
+        ..Default::default()
+    };
+    for (&t, &l) in truth.iter().zip(labels) {
+        match (t != 0, l != 0) {
+            (true, true) => s.tp += 1,
+            (false, true) => s.fp += 1,
+            (true, false) => s.fn_ += 1,
+            (false, false) => s.tn += 1,
+        }
+    }
+    s.signal = s.tp + s.fn_;
+    s.recall = ratio(s.tp, s.tp + s.fn_);
+    s.precision = ratio(s.tp, s.tp + s.fp);
+    s.accuracy = ratio(s.tp + s.tn, s.photons);
+    s.f1 = if s.tp + s.fp + s.fn_ == 0 {
+        1.0
+    } else {
+        ratio(2 * s.tp, 2 * s.tp + s.fp + s.fn_)
+    };
+    s
+}
+
+/// Adds trajectory errors: for each true target, our target sharing most of its photons.
+pub fn with_trajectories(
+    mut s: Score,
+    photons: &Photons,
+    truth: &[u32],
+    labels: &[u32],
+    traj: &Trajectories,
+    targets: &[Vec<f64>],
+    t0: f64,
+) -> Score {
+    let (mut ours, mut oracle) = (Vec::new(), Vec::new());
+    for (k, c) in targets.iter().enumerate() {
+        let idx: Vec<usize> = (0..truth.len())
+            .filter(|&i| truth[i] == k as u32 + 1)
+            .collect();
+        let t: Vec<f64> = idx.iter().map(|&i| photons.t[i]).collect();
+        let r: Vec<f64> = idx.iter().map(|&i| photons.range[i]).collect();
+        let true_at = |x: f64| poly(c, x - t0);
+        let rms = |e: Vec<f64>| {
+            (!e.is_empty()).then(|| (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt())
+        };
+        if let Some(f) = fit_poly(&t, &r, None, c.len() - 1) {
+            oracle.extend(rms(t
+                .iter()
+                .map(|&x| f.poly.eval(x) - true_at(x))
+                .collect()));
+        }
+        let mut votes = std::collections::BTreeMap::<u32, usize>::new();
+        for &i in &idx {
+            if labels[i] != 0 {
+                *votes.entry(labels[i]).or_default() += 1;
+            }
+        }
+        let Some((&id, _)) = votes
+            .iter()
+            .max_by_key(|(&id, &n)| (n, std::cmp::Reverse(id)))
+        else {
+            ours.push(f64::INFINITY);
+            continue;
+        };
+        let segs = traj
+            .targets
+            .iter()
+            .find(|g| g.id == id)
+            .map_or(&[][..], |g| &g.segments[..]);
+        let errs: Vec<f64> = t
+            .iter()
+            .filter_map(|&x| {
+                segs.iter()
+                    .find(|s| s.t_start - 1e-9 <= x && x <= s.t_end + 1e-9)
+                    .map(|s| poly(&s.coeffs, x - s.t0) - true_at(x))
+            })
+            .collect();
+        ours.push(rms(errs).unwrap_or(f64::INFINITY));
+    }
+    let worst = |v: Vec<f64>| v.into_iter().reduce(f64::max);
+    s.fit_rms_m = worst(ours);
+    s.oracle_fit_rms_m = worst(oracle);
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_and_ratios() {
+        let s = classify(&[1, 1, 0, 0, 2], &[1, 0, 1, 0, 3]);
+        assert_eq!((s.tp, s.fp, s.fn_, s.tn), (2, 1, 1, 1));
+        assert!((s.f1 - 4.0 / 6.0).abs() < 1e-12);
+        assert!((s.accuracy - 0.6).abs() < 1e-12);
+        // Calling everything noise: accuracy stays high, F1 shows the failure.
+        let s = classify(
+            &[0; 99].iter().copied().chain([1]).collect::<Vec<_>>(),
+            &[0; 100],
+        );
+        assert!(s.accuracy > 0.98 && s.f1 == 0.0);
+    }
+}

@@ -1,0 +1,160 @@
+//! The photon CSV contract: columns by name (`t`, `range`, any others carried through), and the
+//! labelled copy written back in input order with a `target` column.
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::output::write_atomically;
+use crate::photons::Photons;
+
+fn reader(path: &Path) -> Result<csv::Reader<std::fs::File>> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    Ok(csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(false)
+        .from_reader(file))
+}
+
+fn csv_error(path: &Path, e: csv::Error) -> Error {
+    let line = e.position().map(|p| p.line() as usize);
+    let message = match e.kind() {
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => {
+            format!("this row has {len} fields, the header has {expected_len}")
+        }
+        _ => e.to_string(),
+    };
+    match line {
+        Some(l) => Error::at(path, l, None, message),
+        None => Error::file(path, message),
+    }
+}
+
+/// Position of a named column, ignoring case, surrounding blanks and a UTF-8 BOM.
+fn column(headers: &csv::StringRecord, name: &str) -> Option<usize> {
+    headers.iter().position(|h| {
+        h.trim_start_matches('\u{feff}')
+            .trim()
+            .eq_ignore_ascii_case(name)
+    })
+}
+
+/// Reads `t` and `range` of every row. Errors name the file, the line and the column.
+pub fn read_photons(path: &Path) -> Result<Photons> {
+    let mut rdr = reader(path)?;
+    let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
+    if headers.is_empty() || headers.iter().all(|h| h.trim().is_empty()) {
+        return Err(Error::file(
+            path,
+            "the file is empty: expected a header row with columns 't' and 'range'",
+        ));
+    }
+    let col = |name: &str| {
+        column(&headers, name).ok_or_else(|| {
+            Error::at(
+                path,
+                1,
+                Some(name),
+                format!(
+                    "no column named '{name}' in the header (columns: {})",
+                    headers.iter().collect::<Vec<_>>().join(", ")
+                ),
+            )
+        })
+    };
+    let (ct, cr) = (col("t")?, col("range")?);
+    let mut photons = Photons::default();
+    let mut record = csv::StringRecord::new();
+    loop {
+        match rdr.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => return Err(csv_error(path, e)),
+        }
+        let line = record.position().map_or(0, |p| p.line() as usize);
+        let field = |c: usize, name: &str| -> Result<f64> {
+            let s = record.get(c).unwrap_or("").trim();
+            match s.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                Ok(_) => Err(Error::at(
+                    path,
+                    line,
+                    Some(name),
+                    format!("'{s}' is not a finite number"),
+                )),
+                Err(_) => Err(Error::at(
+                    path,
+                    line,
+                    Some(name),
+                    format!("'{s}' is not a number"),
+                )),
+            }
+        };
+        photons.push(field(ct, "t")?, field(cr, "range")?);
+    }
+    if photons.is_empty() {
+        return Err(Error::file(
+            path,
+            "the file has a header but no photon rows",
+        ));
+    }
+    Ok(photons)
+}
+
+/// Writes `output`: every input row and column as read, plus `target`, in input order. The
+/// input is read a second time rather than kept, so its other columns cost no memory.
+pub fn write_labels(input: &Path, output: &Path, labels: &[u32]) -> Result<()> {
+    let mut rdr = reader(input)?;
+    let mut headers = rdr.headers().map_err(|e| csv_error(input, e))?.clone();
+    let replace = column(&headers, "target");
+    if replace.is_none() {
+        headers.push_field("target");
+    }
+    write_atomically(output, |w| {
+        let mut wtr = csv::Writer::from_writer(w);
+        wtr.write_record(&headers)?;
+        let mut record = csv::StringRecord::new();
+        let mut k = 0;
+        while rdr
+            .read_record(&mut record)
+            .map_err(std::io::Error::other)?
+        {
+            let label = labels.get(k).ok_or_else(|| {
+                std::io::Error::other("the input changed while it was being labelled")
+            })?;
+            let label = label.to_string();
+            let row: Vec<&str> = match replace {
+                Some(c) => record
+                    .iter()
+                    .enumerate()
+                    .map(|(i, f)| if i == c { label.as_str() } else { f })
+                    .collect(),
+                None => record
+                    .iter()
+                    .chain(std::iter::once(label.as_str()))
+                    .collect(),
+            };
+            wtr.write_record(&row)?;
+            k += 1;
+        }
+        wtr.flush()
+    })
+}
+
+/// Writes a photon table from columns of numbers (the simulator's output).
+pub fn write_columns(
+    output: &Path,
+    names: &[&str],
+    columns: &[&dyn Fn(usize) -> String],
+    rows: usize,
+) -> Result<()> {
+    write_atomically(output, |w| {
+        let mut wtr = csv::Writer::from_writer(w);
+        wtr.write_record(names)?;
+        for i in 0..rows {
+            wtr.write_record(columns.iter().map(|c| c(i)))?;
+        }
+        wtr.flush()
+    })
+}
