@@ -208,7 +208,7 @@ fn gate_track(t: &[f64], r: &[f64]) -> Option<Piecewise> {
     if bt.len() < 8 {
         return None;
     }
-    let g = fit_piecewise(&bt, &bm, None, 3, 8)?;
+    let g = fit_piecewise(&bt, &bm, None, 3, 8, None)?;
     let (lo, hi) = bt
         .iter()
         .map(|&x| g.eval(x))
@@ -388,20 +388,20 @@ fn seeds(pass: &Pass, votes: &Votes, threshold: u32, w: f64, cfg: &Config) -> Ve
 fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>, Track)> {
     let mut members: Vec<usize> = seed.to_vec();
     let mut sigma = cfg.jitter;
+    let mut rate: f64 = 1.0;
     let mut free_steps = 0;
     let (t_first, t_last) = (pass.t[0], pass.t[pass.len() - 1]);
     for _ in 0..100 {
         let (a, b) = (pass.t[members[0]], pass.t[members[members.len() - 1]]);
         let free = free_steps > 0;
-        // A short stretch of track cannot tell a curve from noise: allow one more degree for
+        // A short stretch of track cannot tell a cubic from noise: allow one more degree for
         // each fourfold growth of the span beyond the window.
-        let max_deg = (1 + ((b - a) / (4.0 * w)).max(1.0).log(4.0) as usize).min(cfg.max_degree);
-        let fit = track_fit(pass, &members, max_deg)?;
-        let reach = if free {
-            0.0
-        } else {
-            (2.0 * w).max(0.5 * (b - a))
-        };
+        let max_deg = (2 + ((b - a) / (4.0 * w)).max(1.0).log(4.0) as usize).min(cfg.max_degree);
+        let fit = track_fit(pass, &members, None, max_deg, None)?;
+        // Reach past the ends far enough to bridge the gaps between signal photons (six mean
+        // gaps: missed once in 400), but never further than half the span supports.
+        let gap = pass.period / rate.max(1e-6);
+        let reach = (2.0 * w).max((6.0 * gap).min(0.5 * (b - a)));
         let (lo_t, hi_t) = ((a - reach).max(t_first), (b + reach).min(t_last));
         let lo = pass.t.partition_point(|&x| x < lo_t);
         let hi = pass.t.partition_point(|&x| x <= hi_t);
@@ -454,14 +454,14 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
         let settled = next == members;
         members = next;
         sigma = m.sigma;
-        if free {
+        rate = m.p;
+        // Free the spread once growth first stalls; a set that then flips between two states
+        // without growing is done.
+        if !grew {
             free_steps += 1;
-        } else if !grew {
-            free_steps = 1;
         }
-        // The free fit converges in a few steps; a set that flips between two states is done.
-        if free && (settled || free_steps > 8) {
-            let fit = track_fit(pass, &members, cfg.max_degree)?;
+        if free && (settled || free_steps > 8) && !grew {
+            let fit = track_fit(pass, &members, None, cfg.max_degree, None)?;
             let half_band = band(m.sigma, m.p, pass.rho)
                 .unwrap_or(0.0)
                 .min(6.0 * m.sigma);
@@ -480,19 +480,44 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
     None
 }
 
-/// The trajectory through a track's photons: piecewise, degree by BIC, in absolute range.
-fn track_fit(pass: &Pass, members: &[usize], max_deg: usize) -> Option<Piecewise> {
+/// The trajectory through a track's photons: piecewise, in absolute range, each photon
+/// weighted by its chance of being signal. While growing (`penalty` set) a degree must earn its
+/// place by more than chance at 1e-3, since the photons were picked by the previous fit.
+fn track_fit(
+    pass: &Pass,
+    members: &[usize],
+    weights: Option<&[f64]>,
+    max_deg: usize,
+    penalty: Option<f64>,
+) -> Option<Piecewise> {
     let t: Vec<f64> = members.iter().map(|&i| pass.t[i]).collect();
     let r: Vec<f64> = members.iter().map(|&i| pass.r[i]).collect();
-    fit_piecewise(&t, &r, None, max_deg, 2 * (max_deg + 2))
+    fit_piecewise(&t, &r, weights, max_deg, 2 * (max_deg + 2), penalty)
 }
 
-/// Is this many photons in the band more than noise gives by chance, with `trials` places tried?
-fn significant(pass: &Pass, members: &[usize], track: &Track, alpha: f64) -> bool {
-    let (a, b) = (pass.t[members[0]], pass.t[members[members.len() - 1]]);
-    let mu = pass.rho * 2.0 * track.band * pass.pulses_in(a, b);
-    let trials = pass.len().max(1) as f64;
-    ln_poisson_tail(members.len() as u64, mu) < (alpha / trials).ln()
+/// Is the track more than noise lines up by chance? Counted in a fixed band of twice the
+/// configured jitter about the fit (a band fitted to the chosen photons would shrink onto any
+/// chance alignment), against the number of distinct polynomials of the track's degree that
+/// the gate holds at that resolution (the look-elsewhere effect).
+fn significant(pass: &Pass, track: &Track, cfg: &Config) -> bool {
+    let half = 2.0 * cfg.jitter;
+    let (a, b) = track.fit.span();
+    let lo = pass.t.partition_point(|&x| x < a);
+    let hi = pass.t.partition_point(|&x| x <= b);
+    let n = (lo..hi)
+        .filter(|&i| (pass.r[i] - track.fit.eval(pass.t[i])).abs() <= half)
+        .count();
+    let mu = pass.rho * 2.0 * half * pass.pulses_in(a, b);
+    let degree = track
+        .fit
+        .segments
+        .iter()
+        .map(|s| s.fit.poly.degree())
+        .max()
+        .unwrap_or(0);
+    let cells = ((pass.y_hi - pass.y_lo) / (2.0 * half)).max(2.0);
+    let ln_trials = (degree as f64 + 1.0) * cells.ln() * track.fit.segments.len() as f64;
+    ln_poisson_tail(n as u64, mu) < cfg.false_alarm.ln() - ln_trials
 }
 
 /// VBSPC over all photons of one pass.
@@ -532,8 +557,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
                 continue;
             };
             let shared = members.iter().filter(|&&i| claimed[i]).count();
-            if shared * 2 >= members.len() || !significant(&pass, &members, &track, cfg.false_alarm)
-            {
+            if shared * 2 >= members.len() || !significant(&pass, &track, cfg) {
                 continue;
             }
             for &i in &members {
