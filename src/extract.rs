@@ -31,6 +31,8 @@ pub struct Config {
     pub max_degree: usize,
     /// Most targets reported per pass.
     pub max_targets: usize,
+    /// Photon pairs one vote may cost; the window stops doubling before it would exceed this.
+    pub max_pairs: f64,
 }
 
 impl Default for Config {
@@ -44,6 +46,7 @@ impl Default for Config {
             max_curv: 4,
             max_degree: 3,
             max_targets: 8,
+            max_pairs: 5e8,
         }
     }
 }
@@ -71,6 +74,8 @@ pub struct Extraction {
     pub window: Option<f64>,
     /// Stage name and seconds.
     pub timings: Vec<(&'static str, f64)>,
+    /// What the user should know about how the search ended.
+    pub notes: Vec<String>,
 }
 
 /// One pass in time order with everything derived from it; read-only once built.
@@ -540,12 +545,14 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         .min(duration.max(pass.period));
     let mut found: Vec<(Vec<usize>, Track)> = Vec::new();
     let mut window = None;
+    let mut claimed = vec![false; pass.len()];
+    let mut notes = Vec::new();
     loop {
         let clock = Instant::now();
         let (votes, threshold) = vote(&pass, w, cfg, backend)?;
         timings.push(("vote", clock.elapsed().as_secs_f64()));
         let clock = Instant::now();
-        let mut claimed = vec![false; pass.len()];
+        let before = found.len();
         for seed in seeds(&pass, &votes, threshold, w, cfg) {
             if found.len() >= cfg.max_targets {
                 break;
@@ -566,14 +573,25 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             found.push((members, track));
         }
         timings.push(("cluster+fit", clock.elapsed().as_secs_f64()));
-        // Algorithm 1, step 3: double T while nothing is found, up to the whole pass.
-        if !found.is_empty() || cfg.window.is_some() || w >= duration {
-            if !found.is_empty() {
-                window = Some(w);
-            }
+        if found.len() > before {
+            window = Some(w);
+        }
+        // Algorithm 1, step 3: double T while nothing (new) is found, up to the whole pass;
+        // once a target is found, one doubling that adds none ends the search.
+        let stalled = !found.is_empty() && found.len() == before;
+        if stalled || found.len() >= cfg.max_targets || cfg.window.is_some() || w >= duration {
             break;
         }
-        w = (2.0 * w).min(duration);
+        let next = (2.0 * w).min(duration);
+        let pairs = pass.len() as f64 * pass.len() as f64 * next / duration;
+        if pairs > cfg.max_pairs {
+            notes.push(format!(
+                "stopped doubling the search window at T = {w:.3} s: T = {next:.3} s would vote about {pairs:.1e} photon pairs (budget {:.1e}, --max-pairs)",
+                cfg.max_pairs
+            ));
+            break;
+        }
+        w = next;
     }
     // A photon inside two tracks' bands goes to the one it fits best, in units of that spread.
     let mut best = vec![f64::INFINITY; pass.len()];
@@ -592,5 +610,6 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         tracks,
         window,
         timings,
+        notes,
     })
 }
