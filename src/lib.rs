@@ -10,6 +10,7 @@ pub mod crd;
 pub mod error;
 pub mod extract;
 pub mod fit;
+pub mod gpu;
 pub mod job;
 pub mod output;
 pub mod photons;

@@ -81,6 +81,8 @@ enum Command {
         #[arg(long)]
         trajectories: Option<PathBuf>,
     },
+    /// List the GPU adapters wgpu can see.
+    Devices,
     /// Simulate the paper's Table 1 scene, extract and score it: the built-in example.
     Demo {
         #[arg(long, default_value = "table1")]
@@ -245,6 +247,9 @@ fn run(cli: Cli) -> Result<()> {
                     ex.tracks.len(),
                     backend.name()
                 );
+                for note in &ex.notes {
+                    eprintln!("  note: {note}");
+                }
                 if timings {
                     for (stage, s) in &ex.timings {
                         eprintln!("  {stage:<12} {:8.2} ms", s * 1e3);
@@ -318,6 +323,19 @@ fn run(cli: Cli) -> Result<()> {
                 );
             }
             print_score(&s);
+            Ok(())
+        }
+        Command::Devices => {
+            let all = vbspc::gpu::adapters();
+            if all.is_empty() {
+                println!("no GPU adapter found (install a Vulkan driver, e.g. Debian's mesa-vulkan-drivers); --backend auto uses the CPU");
+            }
+            for a in all {
+                println!(
+                    "{} ({:?}, {:?}, driver {} {})",
+                    a.name, a.device_type, a.backend, a.driver, a.driver_info
+                );
+            }
             Ok(())
         }
         Command::Demo { preset, run } => {

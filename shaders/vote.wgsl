@@ -1,0 +1,135 @@
+// The VoteKernel on the GPU: the same integer semantics as `src/vote.rs` (see its module doc).
+// One workgroup per anchor at a time (grid-stride over anchors), its two velocity histograms in
+// workgroup memory, the partners split evenly over the 64 invocations, the peak found by a
+// workgroup reduction with the CPU's tie rule.
+
+struct Params {
+    n_bins: u32,
+    bin_width: u32,
+    half: u32,
+    min_dt: u32,
+    max_curv: u32,
+    n_anchors: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+const WG: u32 = 64u;
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> tq: array<i32>;
+@group(0) @binding(2) var<storage, read> yq: array<i32>;
+@group(0) @binding(3) var<storage, read> anchors: array<u32>;
+@group(0) @binding(4) var<storage, read> part: array<vec4<u32>>;
+// `vote`: score and rank per anchor. `histograms`: 2 * n_bins counts per anchor.
+@group(0) @binding(5) var<storage, read_write> result: array<u32>;
+
+// Two sides of MAX_BINS (src/vote.rs) bins: 16 KiB of the 32 KiB a workgroup may hold.
+var<workgroup> hist: array<atomic<u32>, 4096>;
+var<workgroup> best_s: array<u32, 64>;
+var<workgroup> best_r: array<u32, 64>;
+
+// Floor division for b > 0 (WGSL's `/` truncates towards zero).
+fn floor_div(a: i32, b: i32) -> i32 {
+    let q = a / b;
+    return select(q, q - 1, (a % b != 0) && (a < 0));
+}
+
+// The bin a partner votes for, or -1 when out of range.
+fn vote_bin(dy: i32, dt: i32) -> i32 {
+    let sgn = select(-1, 1, dt > 0);
+    let d = floor_div(dy * i32(params.half) * sgn, abs(dt));
+    let k = floor_div(d, i32(params.bin_width)) + i32(params.n_bins / 2u);
+    return select(-1, k, k >= 0 && k < i32(params.n_bins));
+}
+
+fn accumulate(a: u32, lid: u32) {
+    let nb = params.n_bins;
+    for (var b = lid; b < 2u * nb; b += WG) {
+        atomicStore(&hist[b], 0u);
+    }
+    workgroupBarrier();
+    let i = anchors[a];
+    let ti = tq[i];
+    let yi = yq[i];
+    let r = part[a];
+    for (var j = r.x + lid; j < r.y; j += WG) {
+        let k = vote_bin(yq[j] - yi, tq[j] - ti);
+        if (k >= 0) {
+            atomicAdd(&hist[u32(k)], 1u);
+        }
+    }
+    for (var j = r.z + lid; j < r.w; j += WG) {
+        let k = vote_bin(yq[j] - yi, tq[j] - ti);
+        if (k >= 0) {
+            atomicAdd(&hist[nb + u32(k)], 1u);
+        }
+    }
+    workgroupBarrier();
+}
+
+fn at(side: u32, m: i32) -> u32 {
+    if (m < 0 || m >= i32(params.n_bins)) {
+        return 0u;
+    }
+    return atomicLoad(&hist[side * params.n_bins + u32(m)]);
+}
+
+fn tri(side: u32, m: i32) -> u32 {
+    return at(side, m - 1) + 2u * at(side, m) + at(side, m + 1);
+}
+
+fn better(s: u32, r: u32, bs: u32, br: u32) -> bool {
+    return s > bs || (s == bs && r < br);
+}
+
+@compute @workgroup_size(64)
+fn vote(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid3: vec3<u32>) {
+    let lid = lid3.x;
+    let nb = params.n_bins;
+    let n_offsets = 2u * params.max_curv + 1u;
+    for (var a = wid.x; a < params.n_anchors; a += nwg.x) {
+        accumulate(a, lid);
+        var bs = 0u;
+        var br = 0u;
+        for (var e = lid; e < n_offsets * nb; e += WG) {
+            // e enumerates (order, k); order 0, 1, 2, ... is c = 0, -1, 1, ...
+            let o = e / nb;
+            let k = i32(e % nb);
+            let c = select(i32(o / 2u), -i32((o + 1u) / 2u), o % 2u == 1u);
+            let s = tri(0u, k - c) + tri(1u, k + c);
+            if (better(s, e, bs, br)) {
+                bs = s;
+                br = e;
+            }
+        }
+        best_s[lid] = bs;
+        best_r[lid] = br;
+        workgroupBarrier();
+        for (var stride = WG / 2u; stride > 0u; stride /= 2u) {
+            if (lid < stride && better(best_s[lid + stride], best_r[lid + stride], best_s[lid], best_r[lid])) {
+                best_s[lid] = best_s[lid + stride];
+                best_r[lid] = best_r[lid + stride];
+            }
+            workgroupBarrier();
+        }
+        if (lid == 0u) {
+            result[2u * a] = best_s[0];
+            result[2u * a + 1u] = best_r[0];
+        }
+        workgroupBarrier();
+    }
+}
+
+@compute @workgroup_size(64)
+fn histograms(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid3: vec3<u32>) {
+    let lid = lid3.x;
+    let nb = params.n_bins;
+    for (var a = wid.x; a < params.n_anchors; a += nwg.x) {
+        accumulate(a, lid);
+        for (var b = lid; b < 2u * nb; b += WG) {
+            result[a * 2u * nb + b] = atomicLoad(&hist[b]);
+        }
+        workgroupBarrier();
+    }
+}
