@@ -525,6 +525,46 @@ fn significant(pass: &Pass, track: &Track, cfg: &Config) -> bool {
     ln_poisson_tail(n as u64, mu) < cfg.false_alarm.ln() - ln_trials
 }
 
+/// RMS residual of a fit over its own photons.
+fn rms(pass: &Pass, members: &[usize], fit: &Piecewise) -> f64 {
+    let ss: f64 = members
+        .iter()
+        .map(|&i| (pass.r[i] - fit.eval(pass.t[i])).powi(2))
+        .sum();
+    (ss / members.len().max(1) as f64).sqrt()
+}
+
+/// One track is often found in fragments (a gap, a crossing): two tracks whose joint fit is
+/// about as tight as each alone are one, grown again from their union.
+fn merge_fragments(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cfg: &Config) {
+    'again: loop {
+        for a in 0..found.len() {
+            for b in a + 1..found.len() {
+                let mut union: Vec<usize> = found[a].0.iter().chain(&found[b].0).copied().collect();
+                union.sort_unstable();
+                union.dedup();
+                let Some(joint) = track_fit(pass, &union, None, cfg.max_degree, None) else {
+                    continue;
+                };
+                let alone = rms(pass, &found[a].0, &found[a].1.fit).max(rms(
+                    pass,
+                    &found[b].0,
+                    &found[b].1.fit,
+                ));
+                if rms(pass, &union, &joint) > 1.5 * alone {
+                    continue;
+                }
+                if let Some(merged) = grow(pass, &union, w, cfg) {
+                    found[a] = merged;
+                    found.remove(b);
+                    continue 'again;
+                }
+            }
+        }
+        return;
+    }
+}
+
 /// VBSPC over all photons of one pass.
 pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Result<Extraction> {
     let mut timings = Vec::new();
@@ -572,6 +612,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             }
             found.push((members, track));
         }
+        merge_fragments(&pass, &mut found, w, cfg);
         timings.push(("cluster+fit", clock.elapsed().as_secs_f64()));
         if found.len() > before {
             window = Some(w);

@@ -227,12 +227,12 @@ fn lunar() -> Scenario {
     }
 }
 
-/// Noise only (4 photons per pulse): anything found is a false positive.
+/// Noise only (4 photons per pulse; `lam` overrides `snr_db`): anything found is a false
+/// positive.
 fn noise() -> Scenario {
     Scenario {
         seed: 11,
         ps: 0.0,
-        snr_db: None,
         lam: Some(4.0),
         targets: Vec::new(),
         ..Scenario::default()

@@ -1,0 +1,338 @@
+//! End-to-end tests: the CLI's contract and its errors, VBSPC on each scenario class, and the
+//! GPU backend held equal to the CPU backend (on lavapipe in CI).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use vbspc::extract::{extract, Config};
+use vbspc::gpu::GpuVote;
+use vbspc::score::classify;
+use vbspc::sim::{simulate, Scenario};
+use vbspc::vote::{anchor_histograms, CpuVote, VoteBackend, VoteInput, VoteParams};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_vbspc"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vbspc-test-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The GPU backend, or `None` off CI when this machine has no adapter. In CI (CI=true) a
+/// missing adapter fails the test: the GPU path must never be skipped silently there.
+fn gpu() -> Option<GpuVote> {
+    match GpuVote::new(None) {
+        Ok(g) => Some(g),
+        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
+            panic!("CI=true but no GPU adapter: {e}")
+        }
+        Err(e) => {
+            eprintln!("skipping the GPU comparison: {e}");
+            None
+        }
+    }
+}
+
+fn f1_of(preset: &str, seed: Option<u64>, backend: &dyn VoteBackend) -> (f64, usize) {
+    let mut sc = Scenario::preset(preset).unwrap();
+    if let Some(s) = seed {
+        sc.seed = s;
+    }
+    let sim = simulate(&sc);
+    let ex = extract(&sim.photons, &Config::default(), backend).unwrap();
+    (classify(&sim.truth, &ex.labels).f1, ex.tracks.len())
+}
+
+#[test]
+fn each_scenario_class_is_found() {
+    // Bounds sit below what the detector reaches today on these seeds (see the README's table),
+    // so a regression fails while seed noise does not.
+    for (preset, min_f1) in [
+        ("table1", 0.95),
+        ("straight", 0.95),
+        ("cubic", 0.95),
+        ("three", 0.9),
+        ("geo", 0.95),
+        ("lunar", 0.95),
+    ] {
+        let (f1, n) = f1_of(preset, None, &CpuVote);
+        assert!(
+            f1 >= min_f1,
+            "{preset}: F1 {f1:.3} < {min_f1} ({n} targets)"
+        );
+    }
+}
+
+#[test]
+fn noise_only_input_reports_no_target() {
+    for seed in [11, 12] {
+        let (_, n) = f1_of("noise", Some(seed), &CpuVote);
+        assert_eq!(n, 0, "noise-only seed {seed} gave {n} targets");
+    }
+}
+
+#[test]
+fn labels_do_not_depend_on_the_thread_count() {
+    let sim = simulate(&Scenario::preset("two").unwrap());
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            extract(&sim.photons, &Config::default(), &CpuVote)
+                .unwrap()
+                .labels
+        })
+    };
+    assert_eq!(run(1), run(2));
+}
+
+/// Random photons, some on a line, quantised like the pipeline does.
+fn random_input(seed: u64, n: usize) -> (VoteParams, VoteInput) {
+    let mut x = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    let mut next = |m: u64| {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (x >> 33) % m
+    };
+    let mut tq: Vec<i32> = (0..n).map(|_| next(20_000) as i32).collect();
+    tq.sort_unstable();
+    let yq: Vec<i32> = tq
+        .iter()
+        .enumerate()
+        .map(|(i, &t)| {
+            if i % 5 == 0 {
+                3000 + t / 7
+            } else {
+                next(12_000) as i32
+            }
+        })
+        .collect();
+    let params = VoteParams {
+        n_bins: 2 * (64 + next(400) as u32),
+        bin_width: 1 + next(8) as u32,
+        half: 1024,
+        min_dt: 256,
+        max_curv: next(5) as u32,
+        n_anchors: n as u32,
+        _pad: [0; 2],
+    };
+    (params, VoteInput::with_all_anchors(tq, yq, 1024, 256))
+}
+
+#[test]
+fn gpu_votes_equal_cpu_votes_bit_for_bit() {
+    let Some(gpu) = gpu() else { return };
+    for seed in 0..6 {
+        let (p, input) = random_input(seed, 600 + 300 * seed as usize);
+        assert_eq!(
+            gpu.vote(&p, &input).unwrap(),
+            CpuVote.vote(&p, &input).unwrap(),
+            "votes differ, seed {seed}"
+        );
+        let nb = 2 * p.n_bins as usize;
+        let on_gpu = gpu.histograms(&p, &input).unwrap();
+        let mut h = vec![0u32; nb];
+        for a in 0..input.anchor.len() {
+            anchor_histograms(&p, &input, a, &mut h);
+            assert_eq!(
+                &on_gpu[a * nb..(a + 1) * nb],
+                &h[..],
+                "histograms differ, seed {seed}, anchor {a}"
+            );
+        }
+    }
+}
+
+#[test]
+fn gpu_labels_equal_cpu_labels() {
+    let Some(gpu) = gpu() else { return };
+    for preset in ["table1", "two", "leo"] {
+        let sim = simulate(&Scenario::preset(preset).unwrap());
+        let cfg = Config::default();
+        let cpu = extract(&sim.photons, &cfg, &CpuVote).unwrap();
+        let on_gpu = extract(&sim.photons, &cfg, &gpu).unwrap();
+        assert_eq!(cpu.labels, on_gpu.labels, "{preset}: labels differ");
+    }
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Runs `extract` on `text`; returns its stderr, and asserts it failed and left no output.
+fn extract_fails(name: &str, text: &str) -> String {
+    let d = scratch(name);
+    let input = write(&d, "in.csv", text);
+    let out = d.join("labels.csv");
+    let o = bin()
+        .args([
+            "extract",
+            input.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success(), "{name}: extract succeeded");
+    assert!(!out.exists(), "{name}: an output file was left behind");
+    assert_eq!(
+        std::fs::read_dir(&d).unwrap().count(),
+        1,
+        "{name}: a temporary file was left behind"
+    );
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn bad_input_names_the_file_line_and_column() {
+    let e = extract_fails("missing", "t,rng\n1,2\n");
+    assert!(e.contains("in.csv:1: field 'range'"), "{e}");
+    let e = extract_fails("text", "t,range\n0.0,14.1\n0.02,abc\n");
+    assert!(
+        e.contains("in.csv:3: field 'range'") && e.contains("not a number"),
+        "{e}"
+    );
+    let e = extract_fails("nan", "range,t\n14.0,0\n14.0,NaN\n");
+    assert!(
+        e.contains("in.csv:3: field 't'") && e.contains("finite"),
+        "{e}"
+    );
+    let e = extract_fails("inf", "t,range\n0,inf\n");
+    assert!(e.contains("in.csv:2: field 'range'"), "{e}");
+    let e = extract_fails("empty", "");
+    assert!(e.contains("in.csv") && e.contains("empty"), "{e}");
+    let e = extract_fails("header-only", "t,range\n");
+    assert!(e.contains("no photon rows"), "{e}");
+    let e = extract_fails("ragged", "t,range\n0,14\n0.02,14,extra\n");
+    assert!(e.contains("in.csv:3") && e.contains("3 fields"), "{e}");
+    let d = scratch("absent");
+    let o = bin()
+        .args([
+            "extract",
+            d.join("nope.csv").to_str().unwrap(),
+            "-o",
+            d.join("l.csv").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("nope.csv"));
+}
+
+#[test]
+fn simulate_extract_score_round_trip_keeps_rows_and_columns() {
+    let d = scratch("cli");
+    let (photons, truth, labels, traj) = (
+        d.join("p.csv"),
+        d.join("truth.json"),
+        d.join("l.csv"),
+        d.join("traj.json"),
+    );
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    assert!(bin()
+        .args([
+            "simulate",
+            "--preset",
+            "table1",
+            "-o",
+            &s(&photons),
+            "--truth",
+            &s(&truth)
+        ])
+        .status()
+        .unwrap()
+        .success());
+    // Unsorted input with an extra column: labels keep input order and carry the column.
+    let text = std::fs::read_to_string(&photons).unwrap();
+    let mut rows: Vec<&str> = text.lines().skip(1).collect();
+    rows.reverse();
+    let shuffled = format!("t,range,truth\r\n{}\r\n", rows.join("\r\n"));
+    std::fs::write(&photons, format!("\u{feff}{shuffled}")).unwrap();
+    let o = bin()
+        .args([
+            "extract",
+            &s(&photons),
+            "-o",
+            &s(&labels),
+            "--trajectories",
+            &s(&traj),
+            "--backend",
+            "cpu",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = std::fs::read_to_string(&labels).unwrap();
+    assert_eq!(out.lines().count(), rows.len() + 1);
+    assert!(out.lines().next().unwrap().ends_with("truth,target"));
+    for (a, b) in out.lines().skip(1).zip(&rows) {
+        assert!(a.starts_with(b), "row order changed: {a} vs {b}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&traj).unwrap()).unwrap();
+    assert_eq!(v["targets"][0]["id"], 1);
+    assert!(
+        v["targets"][0]["segments"][0]["coeffs"]
+            .as_array()
+            .unwrap()
+            .len()
+            >= 2
+    );
+    let o = bin()
+        .args([
+            "score",
+            &s(&photons),
+            &s(&labels),
+            "--truth",
+            &s(&truth),
+            "--trajectories",
+            &s(&traj),
+        ])
+        .output()
+        .unwrap();
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && report.contains("F1") && report.contains("trajectory RMS error"),
+        "{report}"
+    );
+}
+
+#[test]
+fn crd_input_is_labelled_record_by_record() {
+    let d = scratch("crd");
+    let input =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("data/crd/7080_lageos1_crd_20071202_16_00.frd");
+    let (labels, flagged) = (d.join("l.csv"), d.join("out.frd"));
+    let o = bin()
+        .args([
+            "extract",
+            input.to_str().unwrap(),
+            "-o",
+            labels.to_str().unwrap(),
+            "--crd-out",
+            flagged.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = std::fs::read_to_string(&labels).unwrap();
+    assert_eq!(out.lines().count(), 728 + 1);
+    assert!(out.starts_with("t,range,station_flag,line,target"));
+    let (a, b) = (
+        std::fs::read_to_string(&input).unwrap(),
+        std::fs::read_to_string(&flagged).unwrap(),
+    );
+    assert_eq!(a.len(), b.len(), "only flag bytes may change");
+}
