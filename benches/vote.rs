@@ -1,1 +1,77 @@
-fn main() {}
+//! Vote throughput (photon pairs per second): the CPU backend and the GPU backend on identical
+//! inputs, beside a plain single-threaded loop over the same pairs as the yardstick.
+//! `cargo bench --bench vote`; the GPU rows appear when an adapter exists.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+
+use vbspc::gpu::GpuVote;
+use vbspc::vote::{anchor_histograms, anchor_peak, CpuVote, VoteBackend, VoteInput, VoteParams};
+
+/// A 60 s, 1 kHz, -20 dB scene's worth of photons, quantised for a 0.4 s window.
+fn input() -> (VoteParams, VoteInput) {
+    let sc = vbspc::sim::Scenario {
+        rep_rate: 1000.0,
+        duration: 60.0,
+        ps: 0.02,
+        snr_db: Some(-20.0),
+        targets: vec![vec![15.0, 0.2, 0.001]],
+        ..Default::default()
+    };
+    let sim = vbspc::sim::simulate(&sc);
+    let mut order: Vec<usize> = (0..sim.photons.len()).collect();
+    order.sort_by(|&a, &b| sim.photons.t[a].total_cmp(&sim.photons.t[b]));
+    let q_t = 0.4 / 2048.0;
+    let tq = order
+        .iter()
+        .map(|&i| (sim.photons.t[i] / q_t).round() as i32)
+        .collect();
+    let yq = order
+        .iter()
+        .map(|&i| (sim.photons.range[i] / 0.005).round() as i32)
+        .collect();
+    let input = VoteInput::with_all_anchors(tq, yq, 1024, 256);
+    let params = VoteParams {
+        n_bins: 376,
+        bin_width: 4,
+        half: 1024,
+        min_dt: 256,
+        max_curv: 4,
+        n_anchors: input.anchor.len() as u32,
+        _pad: [0; 2],
+    };
+    (params, input)
+}
+
+fn bench(c: &mut Criterion) {
+    let (params, input) = input();
+    let pairs: u64 = input
+        .part
+        .iter()
+        .map(|r| (r[1] - r[0] + r[3] - r[2]) as u64)
+        .sum();
+    let mut g = c.benchmark_group("vote");
+    g.throughput(Throughput::Elements(pairs));
+    g.sample_size(10);
+    g.bench_function("plain single-threaded loop", |b| {
+        let mut hist = vec![0u32; 2 * params.n_bins as usize];
+        b.iter(|| {
+            (0..input.anchor.len())
+                .map(|a| {
+                    anchor_histograms(&params, &input, a, &mut hist);
+                    anchor_peak(&params, &hist).0 as u64
+                })
+                .sum::<u64>()
+        })
+    });
+    g.bench_function("cpu backend", |b| {
+        b.iter(|| CpuVote.vote(&params, &input).unwrap())
+    });
+    if let Ok(gpu) = GpuVote::new(None) {
+        let name = format!("gpu backend ({})", gpu.adapter().name);
+        g.bench_function(name, |b| b.iter(|| gpu.vote(&params, &input).unwrap()));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -86,7 +86,7 @@ pub fn rewrite_flags(path: &Path, text: &str, flags: &[u8]) -> Result<String> {
             .ok_or_else(|| Error::file(path, "bad flag offset"))?;
         out.push_str(before);
         // A wider token ("02") keeps its width with leading zeros, so columns do not move.
-        out.extend(std::iter::repeat('0').take(span.len.saturating_sub(1)));
+        out.extend(std::iter::repeat_n('0', span.len.saturating_sub(1)));
         out.push(char::from(b'0' + f));
         last = span.start + span.len;
     }
@@ -395,7 +395,7 @@ H4  0 2018  1  5  4  8 50 2018  1  5  4 20  0  0 0 0 0 1 0 2 0\nH8\nH9\n";
             ("MDOL", "LAGEOS1")
         );
         assert_eq!(ps.start, "2007-12-02 16:00:08");
-        assert_eq!(ps.t, vec![57608.443738296082, 57610.944803194121]);
+        assert_eq!(ps.t, vec![57_608.443_738_296_08, 57_610.944_803_194_12]);
         assert!((ps.range[0] - C * 0.039894074964 / 2.0).abs() < 1e-9);
         assert_eq!((ps.flag.clone(), ps.line.clone()), (vec![2, 1], vec![7, 9]));
     }
@@ -454,7 +454,9 @@ h4 0 2020 1 1 23 59 59 2020 1 2 0 5 0 0 0 0 0 1 0 2 0\n10 0.25 0.01 std 2 2 0 0\
     }
 
     fn expect_err(text: &str, line: usize, field: &str) {
-        let e = parse(p(), text, false).err().expect("should fail");
+        let Err(e) = parse(p(), text, false) else {
+            panic!("should fail")
+        };
         assert_eq!(
             (e.line, e.field.as_deref()),
             (Some(line), Some(field)),

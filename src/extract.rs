@@ -376,9 +376,9 @@ fn seeds(pass: &Pass, votes: &Votes, threshold: u32, w: f64, cfg: &Config) -> Ve
         }
     }
     let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
-    for a in 0..cores.len() {
+    for (a, &core) in cores.iter().enumerate() {
         let r = root(&mut parent, a);
-        groups.entry(r).or_default().push(cores[a]);
+        groups.entry(r).or_default().push(core);
     }
     let mut out: Vec<Vec<usize>> = groups.into_values().filter(|g| g.len() >= 3).collect();
     let weight = |g: &Vec<usize>| g.iter().map(|&i| votes.out.score[i] as u64).sum::<u64>();

@@ -422,7 +422,7 @@ pub fn simulate(sc: &Scenario) -> Simulation {
         None
     };
 
-    let expect = n_pulses as f64 * (lam.max(0.0).min(1e3) + sc.ps * sc.targets.len() as f64);
+    let expect = n_pulses as f64 * (lam.clamp(0.0, 1e3) + sc.ps * sc.targets.len() as f64);
     let cap = (expect * 1.05) as usize + 16;
     let mut photons = Photons {
         t: Vec::with_capacity(cap),
