@@ -9,13 +9,16 @@ use crate::error::{Error, Result};
 use crate::fit::{fit_piecewise, Piecewise};
 use crate::photons::Photons;
 use crate::stats::{band, ln_poisson_tail, mixture};
-use crate::vote::{partner_ranges, VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS};
+use crate::vote::{
+    partner_ranges, VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS, MAX_CURV,
+};
 
 /// Every knob of the detector. The defaults are derived in `docs/algorithm.md`; none is tuned
 /// to a scenario.
 #[derive(Clone, Debug)]
 pub struct Config {
-    /// Detector single-shot precision (m): sets the vote tolerance; the fit re-estimates it.
+    /// Detector single-shot precision (m): sets the vote tolerance and the growth band; each
+    /// track's own spread is then estimated by the mixture fit.
     pub jitter: f64,
     /// Probability that a noise-only pass reports a target.
     pub false_alarm: f64,
@@ -142,7 +145,7 @@ impl Pass {
             y_lo,
             y_hi,
         };
-        pass.rho = pass.noise_density(&[]);
+        pass.rho = pass.noise_density();
         Ok(pass)
     }
 
@@ -155,13 +158,11 @@ impl Pass {
         (b - a) / self.period + 1.0
     }
 
-    /// Photons per pulse per metre outside the given tracks, over the central 99 % of the gate
-    /// (a lone far photon must not dilute it).
-    fn noise_density(&self, claimed: &[bool]) -> f64 {
-        let mut y: Vec<f64> = (0..self.len())
-            .filter(|&i| !claimed.get(i).copied().unwrap_or(false))
-            .map(|i| self.y[i])
-            .collect();
+    /// Photons per pulse per metre over the central 99 % of the gate (a lone far photon must
+    /// not dilute it). Signal photons are counted too: at the SNRs this is for they are a few
+    /// per cent, which makes the noise density, and so every threshold, slightly conservative.
+    fn noise_density(&self) -> f64 {
+        let mut y = self.y.clone();
         if y.len() < 2 {
             return 0.0;
         }
@@ -213,7 +214,7 @@ fn gate_track(t: &[f64], r: &[f64]) -> Option<Piecewise> {
     if bt.len() < 8 {
         return None;
     }
-    let g = fit_piecewise(&bt, &bm, None, 3, 8, None)?;
+    let g = fit_piecewise(&bt, &bm, None, 3, 8)?;
     let (lo, hi) = bt
         .iter()
         .map(|&x| g.eval(x))
@@ -265,7 +266,7 @@ fn quantise(pass: &Pass, w: f64, cfg: &Config) -> Result<(Vec<i32>, Vec<i32>, Vo
         bin_width,
         half: 1024,
         min_dt: 256,
-        max_curv: cfg.max_curv,
+        max_curv: cfg.max_curv.min(MAX_CURV),
         n_anchors: 0,
         _pad: [0; 2],
     };
@@ -402,9 +403,10 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
         // A short stretch of track cannot tell a cubic from noise: allow one more degree for
         // each fourfold growth of the span beyond the window.
         let max_deg = (2 + ((b - a) / (4.0 * w)).max(1.0).log(4.0) as usize).min(cfg.max_degree);
-        let fit = track_fit(pass, &members, None, max_deg, None)?;
+        let fit = track_fit(pass, &members, max_deg)?;
         // Reach past the ends far enough to bridge the gaps between signal photons (six mean
-        // gaps: missed once in 400), but never further than half the span supports.
+        // gaps: one gap in 400 is longer), but never further than half the span supports.
+        // A longer reach bridges more gaps but lets extrapolations pick up noise tracks.
         let gap = pass.period / rate.max(1e-6);
         let reach = (2.0 * w).max((6.0 * gap).min(0.5 * (b - a)));
         let (lo_t, hi_t) = ((a - reach).max(t_first), (b + reach).min(t_last));
@@ -466,7 +468,7 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
             free_steps += 1;
         }
         if free && (settled || free_steps > 8) && !grew {
-            let fit = track_fit(pass, &members, None, cfg.max_degree, None)?;
+            let fit = track_fit(pass, &members, cfg.max_degree)?;
             let half_band = band(m.sigma, m.p, pass.rho)
                 .unwrap_or(0.0)
                 .min(6.0 * m.sigma);
@@ -485,19 +487,11 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
     None
 }
 
-/// The trajectory through a track's photons: piecewise, in absolute range, each photon
-/// weighted by its chance of being signal. While growing (`penalty` set) a degree must earn its
-/// place by more than chance at 1e-3, since the photons were picked by the previous fit.
-fn track_fit(
-    pass: &Pass,
-    members: &[usize],
-    weights: Option<&[f64]>,
-    max_deg: usize,
-    penalty: Option<f64>,
-) -> Option<Piecewise> {
+/// The trajectory through a track's photons: piecewise, degree by BIC, in absolute range.
+fn track_fit(pass: &Pass, members: &[usize], max_deg: usize) -> Option<Piecewise> {
     let t: Vec<f64> = members.iter().map(|&i| pass.t[i]).collect();
     let r: Vec<f64> = members.iter().map(|&i| pass.r[i]).collect();
-    fit_piecewise(&t, &r, weights, max_deg, 2 * (max_deg + 2), penalty)
+    fit_piecewise(&t, &r, None, max_deg, 2 * (max_deg + 2))
 }
 
 /// Is the track more than noise lines up by chance? Counted in a fixed band of twice the
@@ -543,7 +537,7 @@ fn merge_fragments(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cf
                 let mut union: Vec<usize> = found[a].0.iter().chain(&found[b].0).copied().collect();
                 union.sort_unstable();
                 union.dedup();
-                let Some(joint) = track_fit(pass, &union, None, cfg.max_degree, None) else {
+                let Some(joint) = track_fit(pass, &union, cfg.max_degree) else {
                     continue;
                 };
                 let alone = rms(pass, &found[a].0, &found[a].1.fit).max(rms(

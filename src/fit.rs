@@ -75,10 +75,9 @@ impl Fit {
         }
     }
 
-    /// BIC, or the same with `penalty` in place of ln(n) per parameter.
-    fn criterion(&self, penalty: Option<f64>) -> f64 {
+    fn bic(&self) -> f64 {
         let n = self.w_sum.max(1.0);
-        n * (self.rss / n).max(1e-300).ln() + self.poly.c.len() as f64 * penalty.unwrap_or(n.ln())
+        n * (self.rss / n).max(1e-300).ln() + self.poly.c.len() as f64 * n.ln()
     }
 }
 
@@ -138,17 +137,11 @@ pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize) -> Option<F
     })
 }
 
-/// The degree in `0..=max_deg` with the smallest BIC (or the criterion with `penalty`).
-pub fn fit_bic(
-    t: &[f64],
-    r: &[f64],
-    w: Option<&[f64]>,
-    max_deg: usize,
-    penalty: Option<f64>,
-) -> Option<Fit> {
+/// The degree in `0..=max_deg` with the smallest BIC.
+pub fn fit_bic(t: &[f64], r: &[f64], w: Option<&[f64]>, max_deg: usize) -> Option<Fit> {
     (0..=max_deg)
         .filter_map(|d| fit_poly(t, r, w, d))
-        .min_by(|a, b| a.criterion(penalty).total_cmp(&b.criterion(penalty)))
+        .min_by(|a, b| a.bic().total_cmp(&b.bic()))
 }
 
 /// One piece of a piecewise fit, valid on `[t_start, t_end]`.
@@ -203,30 +196,22 @@ fn difference_variance(res: &[f64]) -> f64 {
 
 /// Piecewise polynomial fit of time-sorted points: each segment's degree by BIC up to `max_deg`;
 /// a segment with at least `2 * min_n` points is halved while its residual variance exceeds the
-/// successive-difference variance by more than chance allows. `penalty` as in [`fit_bic`].
+/// successive-difference variance by more than chance allows.
 pub fn fit_piecewise(
     t: &[f64],
     r: &[f64],
     w: Option<&[f64]>,
     max_deg: usize,
     min_n: usize,
-    penalty: Option<f64>,
 ) -> Option<Piecewise> {
     let mut segments = Vec::new();
-    let spec = (max_deg, min_n.max(max_deg + 2), penalty);
-    split(t, r, w, spec, &mut segments);
+    split(t, r, w, (max_deg, min_n.max(max_deg + 2)), &mut segments);
     (!segments.is_empty()).then_some(Piecewise { segments })
 }
 
-fn split(
-    t: &[f64],
-    r: &[f64],
-    w: Option<&[f64]>,
-    spec: (usize, usize, Option<f64>),
-    out: &mut Vec<Segment>,
-) {
-    let (max_deg, min_n, penalty) = spec;
-    let Some(fit) = fit_bic(t, r, w, max_deg, penalty) else {
+fn split(t: &[f64], r: &[f64], w: Option<&[f64]>, spec: (usize, usize), out: &mut Vec<Segment>) {
+    let (max_deg, min_n) = spec;
+    let Some(fit) = fit_bic(t, r, w, max_deg) else {
         return;
     };
     let n = t.len();
@@ -285,7 +270,7 @@ mod tests {
             .enumerate()
             .map(|(k, &x)| 14.0 - 0.3 * x + 0.012 * x * x + noise(k))
             .collect();
-        let f = fit_bic(&t, &r, None, 3, None).unwrap();
+        let f = fit_bic(&t, &r, None, 3).unwrap();
         assert_eq!(f.poly.degree(), 2);
     }
 
@@ -293,7 +278,7 @@ mod tests {
     fn a_long_curve_is_split_into_adequate_segments() {
         let t: Vec<f64> = (0..3000).map(|k| k as f64 * 0.2).collect();
         let r: Vec<f64> = t.iter().map(|&x| 6e6 * (x / 300.0).cos()).collect();
-        let p = fit_piecewise(&t, &r, None, 3, 20, None).unwrap();
+        let p = fit_piecewise(&t, &r, None, 3, 20).unwrap();
         assert!(p.segments.len() > 1);
         let worst = t
             .iter()

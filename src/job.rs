@@ -22,6 +22,8 @@ pub struct Outputs {
 /// What one input gave, pass by pass.
 pub struct Report {
     pub passes: Vec<(String, usize, Extraction)>,
+    /// Malformed records skipped under `--lenient`.
+    pub warnings: usize,
 }
 
 /// Extracts every pass of `input` and writes `out`. Target ids run on across passes.
@@ -43,6 +45,7 @@ pub fn extract_file(
         }
         Ok(Report {
             passes: vec![(input.display().to_string(), photons.len(), ex)],
+            warnings: 0,
         })
     }
 }
@@ -54,7 +57,7 @@ fn extract_crd(
     backend: &dyn VoteBackend,
     lenient: bool,
 ) -> Result<Report> {
-    let (file, _warnings) = crd::read(input, lenient)?;
+    let (file, warnings) = crd::read(input, lenient)?;
     let mut passes = Vec::new();
     let mut trajectories = Trajectories {
         targets: Vec::new(),
@@ -107,5 +110,5 @@ fn extract_crd(
         let text = crd::rewrite_flags(input, &text, &flags)?;
         write_atomically(p, |w| w.write_all(text.as_bytes()))?;
     }
-    Ok(Report { passes })
+    Ok(Report { passes, warnings })
 }

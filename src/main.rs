@@ -112,6 +112,9 @@ struct RunArgs {
     /// Fixed search window T (s) instead of adaptive doubling.
     #[arg(long)]
     window: Option<f64>,
+    /// Photon pairs one vote may cost before the window stops doubling.
+    #[arg(long, default_value_t = Config::default().max_pairs)]
+    max_pairs: f64,
     /// Largest polynomial degree per trajectory segment.
     #[arg(long, default_value_t = Config::default().max_degree)]
     max_degree: usize,
@@ -135,6 +138,7 @@ impl RunArgs {
         if let Some(w) = self.window {
             positive(w, "window")?;
         }
+        positive(self.max_pairs, "max-pairs")?;
         if !(1..=5).contains(&self.max_degree) {
             return Err(Error::new("--max-degree must be 1 to 5"));
         }
@@ -143,6 +147,7 @@ impl RunArgs {
             false_alarm: self.false_alarm,
             window: self.window,
             max_degree: self.max_degree,
+            max_pairs: self.max_pairs,
             ..Config::default()
         })
     }
@@ -240,6 +245,13 @@ fn run(cli: Cli) -> Result<()> {
                 crd_out,
             };
             let report = extract_file(&input, &out, &cfg, backend.as_ref(), lenient)?;
+            if report.warnings > 0 {
+                eprintln!(
+                    "warning: {} malformed record(s) in {} skipped (--lenient)",
+                    report.warnings,
+                    input.display()
+                );
+            }
             for (name, n, ex) in &report.passes {
                 let found = ex.labels.iter().filter(|&&l| l != 0).count();
                 eprintln!(

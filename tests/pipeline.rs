@@ -168,22 +168,26 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// `vbspc extract INPUT --output OUT --backend cpu EXTRA...`
+fn extract_cli(input: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "extract",
+        input.to_str().unwrap(),
+        "--output",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ];
+    args.extend_from_slice(extra);
+    bin().args(&args).output().unwrap()
+}
+
 /// Runs `extract` on `text`; returns its stderr, and asserts it failed and left no output.
 fn extract_fails(name: &str, text: &str) -> String {
     let d = scratch(name);
     let input = write(&d, "in.csv", text);
     let out = d.join("labels.csv");
-    let o = bin()
-        .args([
-            "extract",
-            input.to_str().unwrap(),
-            "--output",
-            out.to_str().unwrap(),
-            "--backend",
-            "cpu",
-        ])
-        .output()
-        .unwrap();
+    let o = extract_cli(&input, &out, &[]);
     assert!(!o.status.success(), "{name}: extract succeeded");
     assert!(!out.exists(), "{name}: an output file was left behind");
     assert_eq!(
@@ -313,19 +317,7 @@ fn crd_input_is_labelled_record_by_record() {
     let input =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("data/crd/7080_lageos1_crd_20071202_16_00.frd");
     let (labels, flagged) = (d.join("l.csv"), d.join("out.frd"));
-    let o = bin()
-        .args([
-            "extract",
-            input.to_str().unwrap(),
-            "-o",
-            labels.to_str().unwrap(),
-            "--crd-out",
-            flagged.to_str().unwrap(),
-            "--backend",
-            "cpu",
-        ])
-        .output()
-        .unwrap();
+    let o = extract_cli(&input, &labels, &["--crd-out", flagged.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = std::fs::read_to_string(&labels).unwrap();
     assert_eq!(out.lines().count(), 728 + 1);
