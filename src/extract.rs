@@ -176,11 +176,8 @@ impl Pass {
 
 /// The firing period: the typical spacing of consecutive epochs that are one period apart.
 fn pulse_period(epochs: &[f64]) -> f64 {
-    let mut d: Vec<f64> = epochs
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .filter(|&d| d > 0.0)
-        .collect();
+    // Epochs are distinct and sorted, so every spacing is positive.
+    let mut d: Vec<f64> = epochs.windows(2).map(|w| w[1] - w[0]).collect();
     if d.is_empty() {
         return 1.0;
     }
@@ -250,7 +247,7 @@ fn quantise(pass: &Pass, w: f64, cfg: &Config) -> Result<(Vec<i32>, Vec<i32>, Vo
     // Velocities up to a quarter of the gate per window: a faster target crosses the gate too
     // quickly to be seen in more than one window.
     let d_max = extent / 8.0 / q_r;
-    let n_bins = ((2.0 * (d_max / bin_width as f64).ceil()) as u32 + 2).clamp(16, MAX_BINS) & !1;
+    let n_bins = ((2.0 * (d_max / bin_width as f64).ceil()) as u32 + 2).clamp(16, MAX_BINS);
     let tq = pass
         .t
         .iter()
@@ -277,11 +274,10 @@ fn run_votes(
     tq: Vec<i32>,
     yq: Vec<i32>,
     anchor: Vec<u32>,
-    mut params: VoteParams,
+    params: VoteParams,
     backend: &dyn VoteBackend,
 ) -> Result<VoteOutput> {
     let part = partner_ranges(&tq, &anchor, params.half, params.min_dt);
-    params.n_anchors = anchor.len() as u32;
     backend.vote(
         &params,
         &VoteInput {
@@ -311,8 +307,8 @@ fn null_threshold(
     let span = yq.iter().copied().max().unwrap_or(0) as i64 + 1;
     let mut rng = rand_pcg::Pcg64::seed_from_u64(0x7670_6263);
     let mut scores = Vec::new();
+    let n_pulses = pass.pulse[n - 1] as usize + 1;
     for _ in 0..repeats {
-        let n_pulses = pass.pulse[n - 1] as usize + 1;
         let shift: Vec<i64> = (0..n_pulses).map(|_| rng.gen_range(0..span)).collect();
         let ys: Vec<i32> = (0..n)
             .map(|j| ((yq[j] as i64 + shift[pass.pulse[j] as usize]) % span) as i32)
@@ -339,8 +335,9 @@ fn vote(pass: &Pass, w: f64, cfg: &Config, backend: &dyn VoteBackend) -> Result<
     Ok((Votes { params, q_r, out }, threshold))
 }
 
-/// Core points (score at or above the null threshold) linked into seeds: two cores join when
-/// each lies on the other's voted line within the tolerance. Seeds come back strongest first.
+/// Core points (score at or above the null threshold) linked into seeds: two cores within half
+/// a window join when the line through the first with their mean voted velocity passes the
+/// second within the tolerance. Seeds come back strongest first.
 fn seeds(pass: &Pass, votes: &Votes, threshold: u32, w: f64, cfg: &Config) -> Vec<Vec<usize>> {
     let p = &votes.params;
     let cores: Vec<usize> = (0..pass.len())
@@ -439,21 +436,6 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
             .filter(|(_, &wi)| wi >= 0.5)
             .map(|(&i, _)| i)
             .collect();
-        if std::env::var_os("VBSPC_DEBUG").is_some() {
-            eprintln!(
-                "grow: {} -> {} members, span {:.2}..{:.2}, sigma {:.4}, p {:.3}, deg {:?}",
-                members.len(),
-                next.len(),
-                a,
-                b,
-                m.sigma,
-                m.p,
-                fit.segments
-                    .iter()
-                    .map(|s| s.fit.poly.degree())
-                    .collect::<Vec<_>>()
-            );
-        }
         if next.len() < cfg.max_degree + 2 {
             return None;
         }
@@ -586,7 +568,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         let (votes, threshold) = vote(&pass, w, cfg, backend)?;
         timings.push(("vote", clock.elapsed().as_secs_f64()));
         let clock = Instant::now();
-        let before = found.len();
+        let mut added = false;
         for seed in seeds(&pass, &votes, threshold, w, cfg) {
             if found.len() >= cfg.max_targets {
                 break;
@@ -605,15 +587,21 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
                 claimed[i] = true;
             }
             found.push((members, track));
+            added = true;
         }
         merge_fragments(&pass, &mut found, w, cfg);
+        // Merging moves photons between tracks: what is claimed follows what was kept.
+        claimed.fill(false);
+        for &i in found.iter().flat_map(|(m, _)| m) {
+            claimed[i] = true;
+        }
         timings.push(("cluster+fit", clock.elapsed().as_secs_f64()));
-        if found.len() > before {
+        if added {
             window = Some(w);
         }
         // Algorithm 1, step 3: double T while nothing (new) is found, up to the whole pass;
         // once a target is found, one doubling that adds none ends the search.
-        let stalled = !found.is_empty() && found.len() == before;
+        let stalled = !found.is_empty() && !added;
         if stalled || found.len() >= cfg.max_targets || cfg.window.is_some() || w >= duration {
             break;
         }

@@ -130,24 +130,24 @@ impl GpuVote {
         let max_elems = (self.max_binding / 16).max(1024) as usize;
         let mut a0 = 0;
         while a0 < n {
-            // Grow the chunk while the photons its partners span and its results still fit.
-            let base = input.part[a0][0].min(input.anchor[a0]) as usize;
-            let mut a1 = a0;
+            // Grow the chunk while the photons its anchors and partners span, and its results,
+            // still fit one binding.
+            let (mut lo, mut hi, mut a1) = (usize::MAX, 0, a0);
             while a1 < n {
-                let end = input.part[a1][3].max(input.anchor[a1] + 1) as usize;
-                if end - base > max_elems || (a1 - a0 + 1) * per_anchor > max_elems {
+                let (r, i) = (input.part[a1], input.anchor[a1] as usize);
+                let (l, h) = (
+                    lo.min(r[0] as usize).min(i),
+                    hi.max(r[3] as usize).max(i + 1),
+                );
+                if h - l > max_elems || (a1 - a0 + 1) * per_anchor > max_elems {
                     break;
                 }
-                a1 += 1;
+                (lo, hi, a1) = (l, h, a1 + 1);
             }
             if a1 == a0 {
                 return Err(Error::new("one anchor's partners exceed the GPU's largest binding; use --backend cpu or a shorter --window"));
             }
-            let end = (a0..a1)
-                .map(|a| input.part[a][3].max(input.anchor[a] + 1))
-                .max()
-                .unwrap_or(0) as usize;
-            let shift = |v: u32| v.saturating_sub(base as u32);
+            let shift = |v: u32| v - lo as u32;
             let anchor: Vec<u32> = input.anchor[a0..a1].iter().map(|&v| shift(v)).collect();
             let part: Vec<[u32; 4]> = input.part[a0..a1].iter().map(|p| p.map(shift)).collect();
             let mut p = *params;
@@ -155,8 +155,8 @@ impl GpuVote {
             out.extend(self.dispatch(
                 pipeline,
                 &p,
-                &input.tq[base..end],
-                &input.yq[base..end],
+                &input.tq[lo..hi],
+                &input.yq[lo..hi],
                 &anchor,
                 &part,
                 (a1 - a0) * per_anchor,

@@ -304,8 +304,8 @@ fn run(cli: Cli) -> Result<()> {
             truth,
             trajectories,
         } => {
-            let truth_col = read_u32_column(&photons, "truth")?;
-            let label_col = read_u32_column(&labels, "target")?;
+            let truth_col = table::read_targets(&photons, "truth")?;
+            let label_col = table::read_targets(&labels, "target")?;
             if truth_col.len() != label_col.len() {
                 return Err(Error::file(
                     &labels,
@@ -392,30 +392,4 @@ fn run(cli: Cli) -> Result<()> {
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     serde_json::from_str(&text).map_err(|e| Error::at(path, e.line(), None, e.to_string()))
-}
-
-fn read_u32_column(path: &Path, name: &str) -> Result<Vec<u32>> {
-    let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::file(path, e.to_string()))?;
-    let headers = rdr
-        .headers()
-        .map_err(|e| Error::file(path, e.to_string()))?
-        .clone();
-    let c = headers
-        .iter()
-        .position(|h| h.trim() == name)
-        .ok_or_else(|| Error::at(path, 1, Some(name), format!("no column '{name}'")))?;
-    let mut out = Vec::new();
-    for (k, rec) in rdr.records().enumerate() {
-        let rec = rec.map_err(|e| Error::at(path, k + 2, None, e.to_string()))?;
-        let s = rec.get(c).unwrap_or("").trim();
-        out.push(s.parse::<u32>().map_err(|_| {
-            Error::at(
-                path,
-                k + 2,
-                Some(name),
-                format!("'{s}' is not a target number"),
-            )
-        })?);
-    }
-    Ok(out)
 }

@@ -40,59 +40,75 @@ fn column(headers: &csv::StringRecord, name: &str) -> Option<usize> {
     })
 }
 
-/// Reads `t` and `range` of every row. Errors name the file, the line and the column.
-pub fn read_photons(path: &Path) -> Result<Photons> {
+/// Calls `row(line, fields)` for every data row with the named columns' fields (trimmed), in
+/// file order. Errors name the file, the line and the column.
+fn for_each_row(
+    path: &Path,
+    names: &[&str],
+    mut row: impl FnMut(usize, &[&str]) -> Result<()>,
+) -> Result<()> {
     let mut rdr = reader(path)?;
     let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
     if headers.is_empty() || headers.iter().all(|h| h.trim().is_empty()) {
         return Err(Error::file(
             path,
-            "the file is empty: expected a header row with columns 't' and 'range'",
+            format!(
+                "the file is empty: expected a header row with columns {}",
+                names.join(", ")
+            ),
         ));
     }
-    let col = |name: &str| {
-        column(&headers, name).ok_or_else(|| {
-            Error::at(
-                path,
-                1,
-                Some(name),
-                format!(
-                    "no column named '{name}' in the header (columns: {})",
-                    headers.iter().collect::<Vec<_>>().join(", ")
-                ),
-            )
+    let cols = names
+        .iter()
+        .map(|&name| {
+            column(&headers, name).ok_or_else(|| {
+                let all = headers.iter().collect::<Vec<_>>().join(", ");
+                Error::at(
+                    path,
+                    1,
+                    Some(name),
+                    format!("no column named '{name}' in the header (columns: {all})"),
+                )
+            })
         })
-    };
-    let (ct, cr) = (col("t")?, col("range")?);
-    let mut photons = Photons::default();
+        .collect::<Result<Vec<usize>>>()?;
     let mut record = csv::StringRecord::new();
-    loop {
-        match rdr.read_record(&mut record) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => return Err(csv_error(path, e)),
-        }
+    while rdr
+        .read_record(&mut record)
+        .map_err(|e| csv_error(path, e))?
+    {
         let line = record.position().map_or(0, |p| p.line() as usize);
-        let field = |c: usize, name: &str| -> Result<f64> {
-            let s = record.get(c).unwrap_or("").trim();
-            match s.parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
-                Ok(_) => Err(Error::at(
-                    path,
-                    line,
-                    Some(name),
-                    format!("'{s}' is not a finite number"),
-                )),
-                Err(_) => Err(Error::at(
-                    path,
-                    line,
-                    Some(name),
-                    format!("'{s}' is not a number"),
-                )),
-            }
-        };
-        photons.push(field(ct, "t")?, field(cr, "range")?);
+        let fields: Vec<&str> = cols
+            .iter()
+            .map(|&c| record.get(c).unwrap_or("").trim())
+            .collect();
+        row(line, &fields)?;
     }
+    Ok(())
+}
+
+/// Reads `t` and `range` of every row.
+pub fn read_photons(path: &Path) -> Result<Photons> {
+    let mut photons = Photons::default();
+    for_each_row(path, &["t", "range"], |line, f| {
+        let number = |s: &str, name: &str| match s.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(_) => Err(Error::at(
+                path,
+                line,
+                Some(name),
+                format!("'{s}' is not a finite number"),
+            )),
+            Err(_) => Err(Error::at(
+                path,
+                line,
+                Some(name),
+                format!("'{s}' is not a number"),
+            )),
+        };
+        photons.push(number(f[0], "t")?, number(f[1], "range")?);
+        Ok(())
+    })?;
     if photons.is_empty() {
         return Err(Error::file(
             path,
@@ -100,6 +116,24 @@ pub fn read_photons(path: &Path) -> Result<Photons> {
         ));
     }
     Ok(photons)
+}
+
+/// Reads a column of target numbers (`truth` of a simulation, `target` of a labelling).
+pub fn read_targets(path: &Path, name: &str) -> Result<Vec<u32>> {
+    let mut out = Vec::new();
+    for_each_row(path, &[name], |line, f| {
+        let k = f[0].parse::<u32>().map_err(|_| {
+            Error::at(
+                path,
+                line,
+                Some(name),
+                format!("'{}' is not a target number", f[0]),
+            )
+        })?;
+        out.push(k);
+        Ok(())
+    })?;
+    Ok(out)
 }
 
 /// Writes `output`: every input row and column as read, plus `target`, in input order. The

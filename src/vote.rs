@@ -33,7 +33,8 @@ pub struct VoteParams {
     pub min_dt: u32,
     /// Curvature offsets searched, in bins (`<= MAX_CURV`).
     pub max_curv: u32,
-    /// Number of anchors.
+    /// Number of anchors in one dispatch; the GPU backend sets it per chunk, the CPU reads
+    /// `VoteInput::anchor` instead.
     pub n_anchors: u32,
     pub _pad: [u32; 2],
 }
