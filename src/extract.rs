@@ -127,10 +127,7 @@ impl Pass {
             pulse.push(epochs.len() as u32 - 1);
         }
         let period = pulse_period(&epochs);
-        let y = match gate_track(&t, &r) {
-            Some(g) => t.iter().zip(&r).map(|(&t, &r)| r - g.eval(t)).collect(),
-            None => r.clone(),
-        };
+        let y = detrend(&t, &r);
         let (y_lo, y_hi) = y
             .iter()
             .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
@@ -186,40 +183,79 @@ fn pulse_period(epochs: &[f64]) -> f64 {
     near[near.len() / 2]
 }
 
-/// The range gate's motion from the envelope of all photons, or `None` for a fixed gate.
-/// Stations centre the gate on a prediction, so uniform noise moves with it; the mid-range of
-/// each block of photons tracks the gate's centre (its error falls as 1/n, not 1/sqrt(n)).
-fn gate_track(t: &[f64], r: &[f64]) -> Option<Piecewise> {
+/// Range with the range gate's motion removed, from the envelope of all photons; the range
+/// itself for a fixed gate. Stations centre the gate on a prediction, so uniform noise moves
+/// with it; the mid-range of each short block of photons tracks the gate's centre (its error
+/// falls as 1/n, not 1/sqrt(n)). A block must be short against the track's motion, which is
+/// unknown at first, so the detrend is repeated on its own residual until the residual stands
+/// still: a fast pass (kilometres per second) needs two or three rounds, a fixed gate none.
+fn detrend(t: &[f64], r: &[f64]) -> Vec<f64> {
+    let mut y = r.to_vec();
+    for _ in 0..4 {
+        let Some(g) = gate_track(t, &y) else {
+            break;
+        };
+        for (y, &t) in y.iter_mut().zip(t) {
+            *y -= g.eval(t);
+        }
+    }
+    y
+}
+
+/// One round of `detrend`: the gate's motion in `y`, or `None` when it moves less than half
+/// the spread of the block centres (detrending it would only add that noise to the signal).
+/// A block's centre is its mid-range. Where blocks crowd (interquartile range under a quarter
+/// of the extent, where uniform noise gives a half, over at least half a full block), signal
+/// dominates, as in the sparse, well-gated data of many stations: then the gate is offset from
+/// the signal by the prediction's error, and the medians of the crowded blocks alone follow
+/// the signal instead.
+fn gate_track(t: &[f64], y: &[f64]) -> Option<Piecewise> {
     const BLOCK: usize = 16;
-    let (mut bt, mut bm, mut ext) = (Vec::new(), Vec::new(), Vec::new());
+    let n = t.len();
+    // A block also ends at 1/32 of the pass, so sparse data and gaps give short blocks.
+    let max_len = (t[n - 1] - t[0]) / 32.0;
+    let (mut mid, mut crowd) = ((vec![], vec![], vec![]), (vec![], vec![], vec![]));
     let mut i = 0;
-    while i < t.len() {
-        let mut j = (i + BLOCK).min(t.len());
-        while j < t.len() && t[j] == t[j - 1] {
+    while i < n {
+        let mut j = i + 1;
+        while j < n && (j - i < BLOCK || t[j] == t[j - 1]) && t[j] - t[i] <= max_len {
             j += 1;
         }
-        if j - i >= BLOCK / 2 {
-            let (lo, hi) = r[i..j]
-                .iter()
-                .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
-            bt.push(0.5 * (t[i] + t[j - 1]));
-            bm.push(0.5 * (lo + hi));
-            ext.push(hi - lo);
+        if j - i >= BLOCK / 4 {
+            let mut v = y[i..j].to_vec();
+            v.sort_by(f64::total_cmp);
+            let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
+            let (lo, hi) = (v[0], v[v.len() - 1]);
+            let tm = 0.5 * (t[i] + t[j - 1]);
+            let iqr = q(0.75) - q(0.25);
+            mid.0.push(tm);
+            mid.1.push(0.5 * (lo + hi));
+            mid.2.push(hi - lo);
+            if j - i >= BLOCK / 2 && iqr < 0.25 * (hi - lo) {
+                crowd.0.push(tm);
+                crowd.1.push(q(0.5));
+                crowd.2.push(iqr);
+            }
         }
         i = j;
     }
+    // The motion must exceed the spread the block centres see: the gate's width for
+    // mid-ranges, the signal's own spread for medians.
+    let (bt, bm, mut spread) = if crowd.0.len() >= 8 && 2 * crowd.0.len() >= mid.0.len() {
+        crowd
+    } else {
+        mid
+    };
     if bt.len() < 8 {
         return None;
     }
-    let g = fit_piecewise(&bt, &bm, None, 3, 8)?;
+    let g = fit_piecewise(&bt, &bm, None, 3, 5)?;
     let (lo, hi) = bt
         .iter()
         .map(|&x| g.eval(x))
         .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-    ext.sort_by(f64::total_cmp);
-    // A gate that moves less than half its width is fixed; detrending it would only add the
-    // envelope's own noise to the signal.
-    (hi - lo > 0.5 * ext[ext.len() / 2]).then_some(g)
+    spread.sort_by(f64::total_cmp);
+    (hi - lo > 0.5 * spread[spread.len() / 2]).then_some(g)
 }
 
 /// The votes of one window length: the quantised input, the parameters and the per-anchor output.
