@@ -1,11 +1,14 @@
 //! Choosing where the votes run: `auto` takes a GPU adapter when there is one and falls back to
-//! the CPU with a notice; `gpu` insists.
+//! the CPU with a notice, at start-up or at the first GPU error; `gpu` insists, so its errors
+//! stop the run.
+
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::ValueEnum;
 
 use crate::error::Result;
 use crate::gpu::GpuVote;
-use crate::vote::{CpuVote, VoteBackend};
+use crate::vote::{CpuVote, VoteBackend, VoteInput, VoteOutput, VoteParams};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Choice {
@@ -14,17 +17,17 @@ pub enum Choice {
     Cpu,
 }
 
-/// The backend for `choice`; `notice` receives any fallback message for the user.
+/// The backend for `choice`; `notice` tells the user of any fallback to the CPU.
 pub fn select(
     choice: Choice,
     adapter: Option<&str>,
-    notice: &mut dyn FnMut(&str),
+    notice: fn(&str),
 ) -> Result<Box<dyn VoteBackend>> {
     match choice {
         Choice::Cpu => Ok(Box::new(CpuVote)),
         Choice::Gpu => Ok(Box::new(GpuVote::new(adapter)?)),
         Choice::Auto => match GpuVote::new(adapter) {
-            Ok(gpu) => Ok(Box::new(gpu)),
+            Ok(gpu) => Ok(Box::new(Fallback::new(gpu, notice))),
             Err(e) => {
                 notice(&format!(
                     "notice: {e}; running the votes on the CPU backend"
@@ -32,5 +35,109 @@ pub fn select(
                 Ok(Box::new(CpuVote))
             }
         },
+    }
+}
+
+/// A backend that hands over to the CPU for good at its first error (device loss, out of
+/// memory, a hung dispatch): the CPU twin gives the identical votes, so the answer is unchanged.
+pub struct Fallback<P> {
+    primary: P,
+    failed: AtomicBool,
+    notice: fn(&str),
+}
+
+impl<P: VoteBackend> Fallback<P> {
+    pub fn new(primary: P, notice: fn(&str)) -> Self {
+        Fallback {
+            primary,
+            failed: AtomicBool::new(false),
+            notice,
+        }
+    }
+}
+
+impl<P: VoteBackend> VoteBackend for Fallback<P> {
+    fn name(&self) -> String {
+        if self.failed.load(Ordering::Relaxed) {
+            format!("cpu (after {} failed)", self.primary.name())
+        } else {
+            self.primary.name()
+        }
+    }
+
+    fn vote(&self, params: &VoteParams, input: &VoteInput) -> Result<VoteOutput> {
+        if !self.failed.load(Ordering::Relaxed) {
+            match self.primary.vote(params, input) {
+                Ok(out) => return Ok(out),
+                Err(e) => {
+                    self.failed.store(true, Ordering::Relaxed);
+                    (self.notice)(&format!(
+                        "notice: {e}; running this and all later votes on the CPU backend"
+                    ));
+                }
+            }
+        }
+        CpuVote.vote(params, input)
+    }
+
+    fn device_seconds(&self) -> Option<f64> {
+        self.primary.device_seconds()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::Error;
+    use std::sync::atomic::AtomicUsize;
+
+    /// A device that fails on its second vote.
+    struct Flaky(AtomicUsize);
+
+    impl VoteBackend for Flaky {
+        fn name(&self) -> String {
+            "flaky".into()
+        }
+        fn vote(&self, params: &VoteParams, input: &VoteInput) -> Result<VoteOutput> {
+            if self.0.fetch_add(1, Ordering::Relaxed) == 1 {
+                return Err(Error::new("the GPU device was lost (test)"));
+            }
+            CpuVote.vote(params, input)
+        }
+    }
+
+    static NOTICES: AtomicUsize = AtomicUsize::new(0);
+
+    #[test]
+    fn a_failing_device_hands_over_to_the_cpu_once_with_the_same_votes() {
+        let params = VoteParams {
+            n_bins: 64,
+            bin_width: 2,
+            half: 1024,
+            min_dt: 256,
+            max_curv: 2,
+            n_anchors: 0,
+            _pad: [0; 2],
+        };
+        let tq: Vec<i32> = (0..200).map(|i| i * 37).collect();
+        let yq: Vec<i32> = (0..200).map(|i| (i * 7919) % 500 + i).collect();
+        let anchor: Vec<u32> = (0..200).collect();
+        let part = crate::vote::partner_ranges(&tq, &anchor, params.half, params.min_dt);
+        let input = VoteInput {
+            tq,
+            yq,
+            anchor,
+            part,
+        };
+        let want = CpuVote.vote(&params, &input).unwrap();
+        let f = Fallback::new(Flaky(AtomicUsize::new(0)), |m| {
+            assert!(m.contains("device was lost"), "{m}");
+            NOTICES.fetch_add(1, Ordering::Relaxed);
+        });
+        for _ in 0..3 {
+            assert_eq!(f.vote(&params, &input).unwrap(), want);
+        }
+        assert_eq!(NOTICES.load(Ordering::Relaxed), 1);
+        assert_eq!(f.name(), "cpu (after flaky failed)");
     }
 }

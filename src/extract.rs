@@ -306,68 +306,50 @@ fn quantise(pass: &Pass, w: f64, cfg: &Config) -> Result<(Vec<i32>, Vec<i32>, Vo
     Ok((tq, yq, params, q_r))
 }
 
-fn run_votes(
-    tq: Vec<i32>,
-    yq: Vec<i32>,
-    anchor: Vec<u32>,
-    params: VoteParams,
-    backend: &dyn VoteBackend,
-) -> Result<VoteOutput> {
-    let part = partner_ranges(&tq, &anchor, params.half, params.min_dt);
-    backend.vote(
-        &params,
-        &VoteInput {
-            tq,
-            yq,
-            anchor,
-            part,
-        },
-    )
-}
-
-/// The vote score that chance alone reaches with probability `alpha`, from the same votes on
-/// the pass with every pulse's photons shifted by a random offset (wrapping inside the gate):
-/// tracks are destroyed, rates and the gate's shape are kept.
-fn null_threshold(
-    pass: &Pass,
-    tq: &[i32],
-    yq: &[i32],
-    params: VoteParams,
-    alpha: f64,
-    backend: &dyn VoteBackend,
-) -> Result<u32> {
+/// The votes of the pass and of its scrambled copies (the null model), in one backend call so
+/// a GPU sees one upload per window: every pulse's photons shifted by a random offset, wrapping
+/// inside the gate, destroys tracks and keeps the rates and the gate's shape. The core
+/// threshold is the score chance alone reaches with probability `cfg.core_alpha`.
+fn vote(pass: &Pass, w: f64, cfg: &Config, backend: &dyn VoteBackend) -> Result<(Votes, u32)> {
     const SAMPLES: usize = 20_000;
+    let (tq, yq, params, q_r) = quantise(pass, w, cfg)?;
     let n = tq.len();
+    let all: Vec<u32> = (0..n as u32).collect();
+    let part = partner_ranges(&tq, &all, params.half, params.min_dt);
     let stride = n.div_ceil(SAMPLES).max(1);
     let repeats = SAMPLES.div_ceil(n).min(16);
     let span = yq.iter().copied().max().unwrap_or(0) as i64 + 1;
     let mut rng = rand_pcg::Pcg64::seed_from_u64(0x7670_6263);
-    let mut scores = Vec::new();
     let n_pulses = pass.pulse[n - 1] as usize + 1;
-    for _ in 0..repeats {
+    let mut input = VoteInput {
+        tq: tq.repeat(repeats + 1),
+        yq: yq.clone(),
+        anchor: all,
+        part: part.clone(),
+    };
+    for c in 1..=repeats {
         let shift: Vec<i64> = (0..n_pulses).map(|_| rng.gen_range(0..span)).collect();
-        let ys: Vec<i32> = (0..n)
-            .map(|j| ((yq[j] as i64 + shift[pass.pulse[j] as usize]) % span) as i32)
-            .collect();
-        let anchors: Vec<u32> = (0..n as u32).step_by(stride).collect();
-        scores.extend(run_votes(tq.to_vec(), ys, anchors, params, backend)?.score);
+        input
+            .yq
+            .extend((0..n).map(|j| ((yq[j] as i64 + shift[pass.pulse[j] as usize]) % span) as i32));
+        let offset = (c * n) as u32;
+        for a in (0..n).step_by(stride) {
+            input.anchor.push(a as u32 + offset);
+            input.part.push(part[a].map(|v| v + offset));
+        }
     }
-    scores.sort_unstable();
-    let allowed = (alpha * scores.len() as f64).floor() as usize;
+    let mut out = backend.vote(&params, &input)?;
+    let mut null = out.score.split_off(n);
+    out.rank.truncate(n);
+    null.sort_unstable();
+    let allowed = (cfg.core_alpha * null.len() as f64).floor() as usize;
     // Fewer samples than 1/alpha cannot resolve the tail: demand more than the null ever gave.
-    Ok(if allowed == 0 {
-        scores.last().copied().unwrap_or(0) + 1
+    let threshold = if allowed == 0 {
+        null.last().copied().unwrap_or(0) + 1
     } else {
-        scores[scores.len() - allowed] + 1
+        null[null.len() - allowed] + 1
     }
-    .max(1))
-}
-
-fn vote(pass: &Pass, w: f64, cfg: &Config, backend: &dyn VoteBackend) -> Result<(Votes, u32)> {
-    let (tq, yq, params, q_r) = quantise(pass, w, cfg)?;
-    let threshold = null_threshold(pass, &tq, &yq, params, cfg.core_alpha, backend)?;
-    let anchors = (0..pass.len() as u32).collect();
-    let out = run_votes(tq, yq, anchors, params, backend)?;
+    .max(1);
     Ok((Votes { params, q_r, out }, threshold))
 }
 
@@ -601,8 +583,12 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     let mut notes = Vec::new();
     loop {
         let clock = Instant::now();
+        let on_device = backend.device_seconds();
         let (votes, threshold) = vote(&pass, w, cfg, backend)?;
         timings.push(("vote", clock.elapsed().as_secs_f64()));
+        if let (Some(a), Some(b)) = (on_device, backend.device_seconds()) {
+            timings.push(("vote on the GPU", b - a));
+        }
         let clock = Instant::now();
         let mut added = false;
         for seed in seeds(&pass, &votes, threshold, w, cfg) {

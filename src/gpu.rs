@@ -3,6 +3,14 @@
 //!
 //! All anchors of a vote go through a few large dispatches, chunked so that every binding fits
 //! the adapter's `max_storage_buffer_binding_size`; one readback per chunk, never per window.
+//! Two chunks are in flight at once, so the next chunk's upload overlaps this one's compute.
+//! Every GPU error (validation, out of memory, device loss, a dispatch that never finishes) comes
+//! back as an `Err`, never a panic or a hang; `backend::select` turns it into a CPU fallback.
+
+use std::collections::VecDeque;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 use wgpu::util::DeviceExt;
 
@@ -16,6 +24,9 @@ pub const VOTE_WGSL: &str = include_str!("../shaders/vote.wgsl");
 /// set-up is paid a few thousand times, not once per anchor.
 const WORKGROUPS: u32 = 4096;
 
+/// A dispatch still running after this is taken as a hung device.
+const DISPATCH_TIMEOUT: Duration = Duration::from_secs(600);
+
 pub struct GpuVote {
     device: wgpu::Device,
     queue: wgpu::Queue,
@@ -23,6 +34,20 @@ pub struct GpuVote {
     histograms: wgpu::ComputePipeline,
     info: wgpu::AdapterInfo,
     max_binding: u64,
+    /// Nanoseconds per timestamp tick, where the adapter has timestamp queries.
+    tick_ns: Option<f64>,
+    /// GPU-side time of all dispatches so far (ns), from the timestamps.
+    device_ns: AtomicU64,
+    /// Why the device was lost, once it was.
+    lost: Arc<Mutex<Option<String>>>,
+}
+
+/// One submitted chunk, waiting to be read back.
+struct Pending {
+    readback: wgpu::Buffer,
+    stamps: Option<wgpu::Buffer>,
+    n_out: usize,
+    index: wgpu::SubmissionIndex,
 }
 
 /// Every adapter wgpu can see, for `vbspc devices`.
@@ -76,15 +101,30 @@ impl GpuVote {
                 info.name
             )));
         }
+        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("vbspc"),
-            required_features: wgpu::Features::empty(),
+            required_features: if timestamps {
+                wgpu::Features::TIMESTAMP_QUERY
+            } else {
+                wgpu::Features::empty()
+            },
             required_limits: limits.clone(),
             experimental_features: wgpu::ExperimentalFeatures::disabled(),
             memory_hints: wgpu::MemoryHints::Performance,
             trace: wgpu::Trace::Off,
         }))
         .map_err(|e| Error::new(format!("adapter '{}' refused a device: {e}", info.name)))?;
+        let lost = Arc::new(Mutex::new(None));
+        let sink = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            *sink.lock().unwrap_or_else(|e| e.into_inner()) =
+                Some(format!("{reason:?}: {message}"));
+        });
+        // Errors outside a scope would otherwise panic; every call below runs inside one, so this
+        // only keeps a stray one from taking the process down.
+        device.on_uncaptured_error(Arc::new(|e| eprintln!("warning: GPU error: {e}")));
+        let scope = Scope::push(&device);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vote.wgsl"),
             source: wgpu::ShaderSource::Wgsl(VOTE_WGSL.into()),
@@ -100,8 +140,12 @@ impl GpuVote {
             })
         };
         let (vote, histograms) = (pipeline("vote"), pipeline("histograms"));
+        scope
+            .pop()
+            .map_err(|e| Error::new(format!("adapter '{}' rejected the shader: {e}", info.name)))?;
         let max_binding =
             (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        let tick_ns = timestamps.then(|| queue.get_timestamp_period() as f64);
         Ok(GpuVote {
             device,
             queue,
@@ -109,6 +153,9 @@ impl GpuVote {
             histograms,
             info,
             max_binding,
+            tick_ns,
+            device_ns: AtomicU64::new(0),
+            lost,
         })
     }
 
@@ -127,6 +174,7 @@ impl GpuVote {
     ) -> Result<Vec<u32>> {
         let n = input.anchor.len();
         let mut out = Vec::with_capacity(n * per_anchor);
+        let mut pending = VecDeque::new();
         let max_elems = (self.max_binding / 16).max(1024) as usize;
         let mut a0 = 0;
         while a0 < n {
@@ -152,7 +200,10 @@ impl GpuVote {
             let part: Vec<[u32; 4]> = input.part[a0..a1].iter().map(|p| p.map(shift)).collect();
             let mut p = *params;
             p.n_anchors = (a1 - a0) as u32;
-            out.extend(self.dispatch(
+            if pending.len() == 2 {
+                out.extend(self.finish(pending.pop_front().expect("two pending"))?);
+            }
+            pending.push_back(self.submit(
                 pipeline,
                 &p,
                 &input.tq[lo..hi],
@@ -163,11 +214,15 @@ impl GpuVote {
             )?);
             a0 = a1;
         }
+        while let Some(p) = pending.pop_front() {
+            out.extend(self.finish(p)?);
+        }
         Ok(out)
     }
 
+    /// Uploads one chunk and submits its dispatch and readback copies, without waiting.
     #[allow(clippy::too_many_arguments)]
-    fn dispatch(
+    fn submit(
         &self,
         pipeline: &wgpu::ComputePipeline,
         params: &VoteParams,
@@ -176,7 +231,8 @@ impl GpuVote {
         anchor: &[u32],
         part: &[[u32; 4]],
         n_out: usize,
-    ) -> Result<Vec<u32>> {
+    ) -> Result<Pending> {
+        let scope = Scope::push(&self.device);
         let storage = |label: &str, bytes: &[u8]| {
             // A binding may not be empty.
             let contents = if bytes.is_empty() {
@@ -234,33 +290,100 @@ impl GpuVote {
             layout: &pipeline.get_bind_group_layout(0),
             entries: &entries,
         });
+        let stamps = self.tick_ns.map(|_| {
+            let set = self.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("vote time"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            });
+            let resolve = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("stamps"),
+                size: 16,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let read = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("stamps readback"),
+                size: 16,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            (set, resolve, read)
+        });
         let mut enc = self.device.create_command_encoder(&Default::default());
         {
-            let mut pass = enc.begin_compute_pass(&Default::default());
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("votes"),
+                timestamp_writes: stamps.as_ref().map(|(set, _, _)| {
+                    wgpu::ComputePassTimestampWrites {
+                        query_set: set,
+                        beginning_of_pass_write_index: Some(0),
+                        end_of_pass_write_index: Some(1),
+                    }
+                }),
+            });
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups(WORKGROUPS.min(params.n_anchors).max(1), 1, 1);
         }
         enc.copy_buffer_to_buffer(&result, 0, &readback, 0, size);
+        if let Some((set, resolve, read)) = &stamps {
+            enc.resolve_query_set(set, 0..2, resolve, 0);
+            enc.copy_buffer_to_buffer(resolve, 0, read, 0, 16);
+        }
         let index = self.queue.submit([enc.finish()]);
-        let slice = readback.slice(..);
+        scope
+            .pop()
+            .map_err(|e| Error::new(format!("the GPU rejected the votes: {e}")))?;
+        Ok(Pending {
+            readback,
+            stamps: stamps.map(|(_, _, read)| read),
+            n_out,
+            index,
+        })
+    }
+
+    /// Waits for a submitted chunk and reads its results (and its GPU time) back.
+    fn finish(&self, p: Pending) -> Result<Vec<u32>> {
         let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
+        let bufs: Vec<&wgpu::Buffer> = std::iter::once(&p.readback).chain(&p.stamps).collect();
+        for b in &bufs {
+            let tx = tx.clone();
+            b.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+                let _ = tx.send(r);
+            });
+        }
+        drop(tx);
+        let waited = self.device.poll(wgpu::PollType::Wait {
+            submission_index: Some(p.index),
+            timeout: Some(DISPATCH_TIMEOUT),
         });
-        self.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: Some(index),
-                timeout: None,
-            })
-            .map_err(|e| Error::new(format!("the GPU did not finish the votes: {e}")))?;
-        rx.recv()
-            .map_err(|_| Error::new("the GPU readback was dropped"))?
-            .map_err(|e| Error::new(format!("the GPU readback failed: {e}")))?;
-        let view = slice
-            .get_mapped_range()
-            .map_err(|e| Error::new(format!("the GPU readback failed: {e}")))?;
-        Ok(bytemuck::cast_slice::<u8, u32>(&view)[..n_out].to_vec())
+        if let Some(why) = self.lost.lock().unwrap_or_else(|e| e.into_inner()).clone() {
+            return Err(Error::new(format!("the GPU device was lost ({why})")));
+        }
+        waited.map_err(|e| Error::new(format!("the GPU did not finish the votes: {e}")))?;
+        for r in rx.iter() {
+            r.map_err(|e| Error::new(format!("the GPU readback failed: {e}")))?;
+        }
+        let read = |b: &wgpu::Buffer| -> Result<Vec<u32>> {
+            let view = b
+                .slice(..)
+                .get_mapped_range()
+                .map_err(|e| Error::new(format!("the GPU readback failed: {e}")))?;
+            Ok(bytemuck::cast_slice::<u8, u32>(&view).to_vec())
+        };
+        let mut out = read(&p.readback)?;
+        out.truncate(p.n_out);
+        if let (Some(b), Some(tick)) = (&p.stamps, self.tick_ns) {
+            let v = read(b)?;
+            let (t0, t1) = (
+                v[0] as u64 | (v[1] as u64) << 32,
+                v[2] as u64 | (v[3] as u64) << 32,
+            );
+            let ns = (t1.saturating_sub(t0) as f64 * tick) as u64;
+            self.device_ns.fetch_add(ns, Ordering::Relaxed);
+        }
+        Ok(out)
     }
 
     /// Both histograms of every anchor, `2 * n_bins` counts each: for holding the GPU's
@@ -279,6 +402,39 @@ impl VoteBackend for GpuVote {
         let flat = self.run(&self.vote, params, input, 2)?;
         let (score, rank) = flat.chunks_exact(2).map(|c| (c[0], c[1])).unzip();
         Ok(VoteOutput { score, rank })
+    }
+
+    fn device_seconds(&self) -> Option<f64> {
+        self.tick_ns
+            .map(|_| self.device_ns.load(Ordering::Relaxed) as f64 * 1e-9)
+    }
+}
+
+/// Validation, out-of-memory and internal errors of the calls made while it is held.
+struct Scope(Vec<wgpu::ErrorScopeGuard>);
+
+impl Scope {
+    fn push(device: &wgpu::Device) -> Scope {
+        Scope(
+            [
+                wgpu::ErrorFilter::Validation,
+                wgpu::ErrorFilter::OutOfMemory,
+                wgpu::ErrorFilter::Internal,
+            ]
+            .map(|f| device.push_error_scope(f))
+            .into(),
+        )
+    }
+
+    /// The first error caught, innermost scope first (scopes pop in reverse order).
+    fn pop(mut self) -> std::result::Result<(), wgpu::Error> {
+        let mut first = None;
+        while let Some(g) = self.0.pop() {
+            if let Some(e) = pollster::block_on(g.pop()) {
+                first.get_or_insert(e);
+            }
+        }
+        first.map_or(Ok(()), Err)
     }
 }
 

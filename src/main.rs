@@ -153,9 +153,7 @@ impl RunArgs {
     }
 
     fn backend(&self) -> Result<Box<dyn vbspc::vote::VoteBackend>> {
-        backend::select(self.backend, self.adapter.as_deref(), &mut |m| {
-            eprintln!("{m}")
-        })
+        backend::select(self.backend, self.adapter.as_deref(), |m| eprintln!("{m}"))
     }
 }
 
@@ -263,8 +261,16 @@ fn run(cli: Cli) -> Result<()> {
                     eprintln!("  note: {note}");
                 }
                 if timings {
-                    for (stage, s) in &ex.timings {
-                        eprintln!("  {stage:<12} {:8.2} ms", s * 1e3);
+                    // One line per stage, summed over the windows the search tried.
+                    let mut stages: Vec<(&str, f64, usize)> = Vec::new();
+                    for &(stage, s) in &ex.timings {
+                        match stages.iter_mut().find(|x| x.0 == stage) {
+                            Some(x) => (x.1, x.2) = (x.1 + s, x.2 + 1),
+                            None => stages.push((stage, s, 1)),
+                        }
+                    }
+                    for (stage, s, n) in stages {
+                        eprintln!("  {stage:<16} {:9.2} ms  ({n}x)", s * 1e3);
                     }
                 }
             }

@@ -176,6 +176,10 @@ pub fn anchor_peak(p: &VoteParams, hist: &[u32]) -> (u32, u32) {
 pub trait VoteBackend: Sync {
     fn name(&self) -> String;
     fn vote(&self, params: &VoteParams, input: &VoteInput) -> crate::error::Result<VoteOutput>;
+    /// Device-side time of all votes so far (s), where the backend can measure it.
+    fn device_seconds(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// The reference backend: anchors in parallel on the CPU's threads.
