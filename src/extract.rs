@@ -79,6 +79,8 @@ pub struct Extraction {
     pub timings: Vec<(&'static str, f64)>,
     /// What the user should know about how the search ended.
     pub notes: Vec<String>,
+    /// Photon pairs voted over all windows tried (null copies included): the work done.
+    pub pairs: u64,
 }
 
 /// One pass in time order with everything derived from it; read-only once built.
@@ -263,6 +265,8 @@ struct Votes {
     params: VoteParams,
     q_r: f64,
     out: VoteOutput,
+    /// Photon pairs the backend voted, null copies included.
+    pairs: u64,
 }
 
 /// Integer time and range of every photon for a window `w` (s): 2048 time quanta per window,
@@ -338,6 +342,11 @@ fn vote(pass: &Pass, w: f64, cfg: &Config, backend: &dyn VoteBackend) -> Result<
             input.part.push(part[a].map(|v| v + offset));
         }
     }
+    let pairs = input
+        .part
+        .iter()
+        .map(|p| (p[1] - p[0]) as u64 + (p[3] - p[2]) as u64)
+        .sum();
     let mut out = backend.vote(&params, &input)?;
     let mut null = out.score.split_off(n);
     out.rank.truncate(n);
@@ -350,7 +359,15 @@ fn vote(pass: &Pass, w: f64, cfg: &Config, backend: &dyn VoteBackend) -> Result<
         null[null.len() - allowed] + 1
     }
     .max(1);
-    Ok((Votes { params, q_r, out }, threshold))
+    Ok((
+        Votes {
+            params,
+            q_r,
+            out,
+            pairs,
+        },
+        threshold,
+    ))
 }
 
 /// Core points (score at or above the null threshold) linked into seeds: two cores within half
@@ -581,11 +598,13 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     let mut window = None;
     let mut claimed = vec![false; pass.len()];
     let mut notes = Vec::new();
+    let mut pairs = 0;
     loop {
         let clock = Instant::now();
         let on_device = backend.device_seconds();
         let (votes, threshold) = vote(&pass, w, cfg, backend)?;
         timings.push(("vote", clock.elapsed().as_secs_f64()));
+        pairs += votes.pairs;
         if let (Some(a), Some(b)) = (on_device, backend.device_seconds()) {
             timings.push(("vote on the GPU", b - a));
         }
@@ -656,5 +675,6 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         window,
         timings,
         notes,
+        pairs,
     })
 }

@@ -59,6 +59,9 @@ enum Command {
         /// Override the scenario's seed.
         #[arg(long)]
         seed: Option<u64>,
+        /// Override the scenario's duration (s).
+        #[arg(long)]
+        duration: Option<f64>,
         #[arg(long, short)]
         output: Option<PathBuf>,
         /// truth.json: the scenario with its true polynomials.
@@ -167,7 +170,12 @@ fn main() -> ExitCode {
     }
 }
 
-fn scenario(preset: &str, file: Option<&Path>, seed: Option<u64>) -> Result<Scenario> {
+fn scenario(
+    preset: &str,
+    file: Option<&Path>,
+    seed: Option<u64>,
+    duration: Option<f64>,
+) -> Result<Scenario> {
     let mut sc = match file {
         Some(p) => {
             Scenario::from_toml(p, &std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?)?
@@ -181,6 +189,9 @@ fn scenario(preset: &str, file: Option<&Path>, seed: Option<u64>) -> Result<Scen
     };
     if let Some(s) = seed {
         sc.seed = s;
+    }
+    if let Some(d) = duration {
+        sc.duration = d;
     }
     sc.validate().map_err(Error::new)?;
     Ok(sc)
@@ -269,9 +280,15 @@ fn run(cli: Cli) -> Result<()> {
                             None => stages.push((stage, s, 1)),
                         }
                     }
-                    for (stage, s, n) in stages {
+                    for (stage, s, n) in &stages {
                         eprintln!("  {stage:<16} {:9.2} ms  ({n}x)", s * 1e3);
                     }
+                    let vote_s: f64 = stages.iter().filter(|x| x.0 == "vote").map(|x| x.1).sum();
+                    eprintln!(
+                        "  pairs voted      {:.3e}  ({:.1} Mpairs/s over the vote stage)",
+                        ex.pairs as f64,
+                        ex.pairs as f64 / vote_s.max(1e-9) * 1e-6
+                    );
                 }
             }
             Ok(())
@@ -280,6 +297,7 @@ fn run(cli: Cli) -> Result<()> {
             preset,
             scenario: file,
             seed,
+            duration,
             output,
             truth,
             list,
@@ -288,7 +306,7 @@ fn run(cli: Cli) -> Result<()> {
                 println!("{}", Scenario::PRESETS.join("\n"));
                 return Ok(());
             }
-            let sc = scenario(&preset, file.as_deref(), seed)?;
+            let sc = scenario(&preset, file.as_deref(), seed, duration)?;
             let output = output.ok_or_else(|| Error::new("simulate needs --output PHOTONS.csv"))?;
             let sim = simulate(&sc);
             write_simulation(&sim, &output)?;
@@ -359,7 +377,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Demo { preset, run } => {
             let cfg = run.config()?;
             let backend = run.backend()?;
-            let sc = scenario(&preset, None, None)?;
+            let sc = scenario(&preset, None, None, None)?;
             let sim = simulate(&sc);
             println!(
                 "scene '{preset}': {} Hz for {} s, P_s {}, noise {:.2} photons per pulse: {} photons ({} signal)",

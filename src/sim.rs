@@ -199,6 +199,23 @@ fn leo() -> Scenario {
     }
 }
 
+/// A whole night: one hour at 1 kHz and -20 dB (about 7 million photons) on a slow, distant
+/// target in a tracking gate; the GPU benchmark's input (`benches/gpu.sh`).
+fn night() -> Scenario {
+    Scenario {
+        seed: 11,
+        rep_rate: 1000.0,
+        duration: 3600.0,
+        ps: 0.02,
+        snr_db: Some(-20.0),
+        jitter: 0.01,
+        gate_mode: GateMode::Tracking,
+        time_bias: 0.002,
+        targets: vec![vec![3.6e7, 3.0, 2e-4]],
+        ..Scenario::default()
+    }
+}
+
 /// Geostationary: 38 000 km, slow, tracking gate with a 2 ms time bias.
 fn geo() -> Scenario {
     Scenario {
@@ -242,7 +259,7 @@ fn noise() -> Scenario {
 impl Scenario {
     pub const PRESETS: &'static [&'static str] = &[
         "table1", "headline", "m30db", "straight", "cubic", "two", "three", "leo", "geo", "lunar",
-        "noise",
+        "noise", "night",
     ];
 
     /// A named built-in scenario (see `PRESETS`).
@@ -259,6 +276,7 @@ impl Scenario {
             "geo" => geo(),
             "lunar" => lunar(),
             "noise" => noise(),
+            "night" => night(),
             _ => return None,
         })
     }
@@ -546,6 +564,11 @@ mod tests {
     fn signal_on_its_target_and_in_gate() {
         for name in Scenario::PRESETS {
             let sc = Scenario::preset(name).unwrap();
+            // The night's first minute stands for the whole hour.
+            let sc = Scenario {
+                duration: sc.duration.min(60.0),
+                ..sc
+            };
             let sim = simulate(&sc);
             let t0 = sc.reference_epoch();
             for i in 0..sim.photons.len() {
