@@ -153,8 +153,14 @@ fn gpu_votes_equal_cpu_votes_bit_for_bit() {
 #[test]
 fn gpu_labels_equal_cpu_labels() {
     let Some(gpu) = gpu() else { return };
-    for preset in ["table1", "two", "leo"] {
-        let sim = simulate(&Scenario::preset(preset).unwrap());
+    // Every scenario class of the CPU tests, and a night's first 10 s (a tracking gate at GEO
+    // range, 1 kHz).
+    for preset in [
+        "table1", "straight", "cubic", "two", "three", "leo", "geo", "lunar", "noise", "night",
+    ] {
+        let mut sc = Scenario::preset(preset).unwrap();
+        sc.duration = sc.duration.min(if preset == "night" { 10.0 } else { 20.0 });
+        let sim = simulate(&sc);
         let cfg = Config::default();
         let cpu = extract(&sim.photons, &cfg, &CpuVote).unwrap();
         let on_gpu = extract(&sim.photons, &cfg, &gpu).unwrap();
