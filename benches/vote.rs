@@ -67,7 +67,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| CpuVote.vote(&params, &input).unwrap())
     });
     if let Ok(gpu) = GpuVote::new(None) {
-        let name = format!("gpu backend ({})", gpu.adapter().name);
+        let name = format!("gpu backend ({})", gpu.gpu().adapter().name);
         g.bench_function(name, |b| b.iter(|| gpu.vote(&params, &input).unwrap()));
     }
     g.finish();

@@ -1,4 +1,5 @@
-//! The GPU backend of the `VoteKernel` (wgpu compute, `shaders/vote.wgsl`): the same integer
+//! The GPU side (wgpu compute): `Gpu`, the device with the plumbing every kernel shares, and
+//! `GpuVote`, the GPU backend of the `VoteKernel` (`shaders/vote.wgsl`), with the same integer
 //! semantics as `CpuVote`, so both give bit-identical results.
 //!
 //! All anchors of a vote go through a few large dispatches, chunked so that every binding fits
@@ -17,33 +18,34 @@ use wgpu::util::DeviceExt;
 use crate::error::{Error, Result};
 use crate::vote::{VoteBackend, VoteInput, VoteOutput, VoteParams};
 
-/// The shader source, also validated by naga in a test that needs no GPU.
+/// The vote shader's source, also validated by naga in a test that needs no GPU.
 pub const VOTE_WGSL: &str = include_str!("../shaders/vote.wgsl");
 
-/// Workgroups per dispatch: each loops over anchors (grid stride), so the per-workgroup
+/// Workgroups per vote dispatch: each loops over anchors (grid stride), so the per-workgroup
 /// set-up is paid a few thousand times, not once per anchor.
 const WORKGROUPS: u32 = 4096;
 
 /// A dispatch still running after this is taken as a hung device.
 const DISPATCH_TIMEOUT: Duration = Duration::from_secs(600);
 
-pub struct GpuVote {
+/// An opened adapter and device; cheap to clone (the kernels of one run share it).
+#[derive(Clone)]
+pub struct Gpu {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    vote: wgpu::ComputePipeline,
-    histograms: wgpu::ComputePipeline,
     info: wgpu::AdapterInfo,
-    max_binding: u64,
+    /// The largest buffer one binding may hold (bytes).
+    pub max_binding: u64,
     /// Nanoseconds per timestamp tick, where the adapter has timestamp queries.
     tick_ns: Option<f64>,
     /// GPU-side time of all dispatches so far (ns), from the timestamps.
-    device_ns: AtomicU64,
+    device_ns: Arc<AtomicU64>,
     /// Why the device was lost, once it was.
     lost: Arc<Mutex<Option<String>>>,
 }
 
-/// One submitted chunk, waiting to be read back.
-struct Pending {
+/// One submitted dispatch, waiting to be read back.
+pub struct Pending {
     readback: wgpu::Buffer,
     stamps: Option<wgpu::Buffer>,
     n_out: usize,
@@ -60,9 +62,9 @@ pub fn adapters() -> Vec<wgpu::AdapterInfo> {
         .collect()
 }
 
-impl GpuVote {
+impl Gpu {
     /// Opens the adapter whose name contains `name` (or WGPU_ADAPTER_NAME), else the default.
-    pub fn new(name: Option<&str>) -> Result<GpuVote> {
+    pub fn new(name: Option<&str>) -> Result<Gpu> {
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let wanted = name
@@ -124,43 +126,230 @@ impl GpuVote {
         // Errors outside a scope would otherwise panic; every call below runs inside one, so this
         // only keeps a stray one from taking the process down.
         device.on_uncaptured_error(Arc::new(|e| eprintln!("warning: GPU error: {e}")));
-        let scope = Scope::push(&device);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("vote.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(VOTE_WGSL.into()),
-        });
-        let pipeline = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: None,
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
-        let (vote, histograms) = (pipeline("vote"), pipeline("histograms"));
-        scope
-            .pop()
-            .map_err(|e| Error::new(format!("adapter '{}' rejected the shader: {e}", info.name)))?;
         let max_binding =
             (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
         let tick_ns = timestamps.then(|| queue.get_timestamp_period() as f64);
-        Ok(GpuVote {
+        Ok(Gpu {
             device,
             queue,
-            vote,
-            histograms,
             info,
             max_binding,
             tick_ns,
-            device_ns: AtomicU64::new(0),
+            device_ns: Arc::new(AtomicU64::new(0)),
             lost,
         })
     }
 
     pub fn adapter(&self) -> &wgpu::AdapterInfo {
         &self.info
+    }
+
+    /// Device-side time of every dispatch so far (s), where the adapter has timestamps.
+    pub fn device_seconds(&self) -> Option<f64> {
+        self.tick_ns
+            .map(|_| self.device_ns.load(Ordering::Relaxed) as f64 * 1e-9)
+    }
+
+    /// The compute pipeline of `entry` in the WGSL `source`.
+    pub fn pipeline(
+        &self,
+        label: &str,
+        source: &str,
+        entry: &str,
+    ) -> Result<wgpu::ComputePipeline> {
+        let scope = Scope::push(&self.device);
+        let module = self
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+        let pipeline = self
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: None,
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+        scope.pop().map_err(|e| {
+            Error::new(format!(
+                "adapter '{}' rejected {label} ({entry}): {e}",
+                self.info.name
+            ))
+        })?;
+        Ok(pipeline)
+    }
+
+    /// Uploads the inputs and submits one dispatch of `groups` workgroups and its readback,
+    /// without waiting. Bindings: 0 = `params` (uniform), 1.. = `inputs` (read-only storage),
+    /// then the `n_out` u32 results (read-write storage, zeroed).
+    pub fn submit(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        params: &[u8],
+        inputs: &[&[u8]],
+        n_out: usize,
+        groups: [u32; 3],
+    ) -> Result<Pending> {
+        let scope = Scope::push(&self.device);
+        let init = |label: &str, bytes: &[u8], usage| {
+            // A binding may not be empty.
+            let contents = if bytes.is_empty() {
+                &[0u8; 16][..]
+            } else {
+                bytes
+            };
+            self.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents,
+                    usage,
+                })
+        };
+        let mut bufs = vec![init("params", params, wgpu::BufferUsages::UNIFORM)];
+        bufs.extend(
+            inputs
+                .iter()
+                .map(|b| init("input", b, wgpu::BufferUsages::STORAGE)),
+        );
+        let size = (n_out.max(4) * 4) as u64;
+        let buffer = |label: &str, size: u64, usage| {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        use wgpu::BufferUsages as U;
+        bufs.push(buffer("result", size, U::STORAGE | U::COPY_SRC));
+        let readback = buffer("readback", size, U::MAP_READ | U::COPY_DST);
+        let entries: Vec<wgpu::BindGroupEntry> = bufs
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
+        let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &entries,
+        });
+        let stamps = self.tick_ns.map(|_| {
+            let set = self.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("dispatch time"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            });
+            let resolve = buffer("stamps", 16, U::QUERY_RESOLVE | U::COPY_SRC);
+            let read = buffer("stamps readback", 16, U::MAP_READ | U::COPY_DST);
+            (set, resolve, read)
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: None,
+                timestamp_writes: stamps.as_ref().map(|(set, _, _)| {
+                    wgpu::ComputePassTimestampWrites {
+                        query_set: set,
+                        beginning_of_pass_write_index: Some(0),
+                        end_of_pass_write_index: Some(1),
+                    }
+                }),
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
+        }
+        enc.copy_buffer_to_buffer(&bufs[bufs.len() - 1], 0, &readback, 0, size);
+        if let Some((set, resolve, read)) = &stamps {
+            enc.resolve_query_set(set, 0..2, resolve, 0);
+            enc.copy_buffer_to_buffer(resolve, 0, read, 0, 16);
+        }
+        let index = self.queue.submit([enc.finish()]);
+        scope
+            .pop()
+            .map_err(|e| Error::new(format!("the GPU rejected the dispatch: {e}")))?;
+        Ok(Pending {
+            readback,
+            stamps: stamps.map(|(_, _, read)| read),
+            n_out,
+            index,
+        })
+    }
+
+    /// Waits for a submitted dispatch and reads its results (and its GPU time) back.
+    pub fn finish(&self, p: Pending) -> Result<Vec<u32>> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let bufs: Vec<&wgpu::Buffer> = std::iter::once(&p.readback).chain(&p.stamps).collect();
+        for b in &bufs {
+            let tx = tx.clone();
+            b.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+                let _ = tx.send(r);
+            });
+        }
+        drop(tx);
+        let waited = self.device.poll(wgpu::PollType::Wait {
+            submission_index: Some(p.index),
+            timeout: Some(DISPATCH_TIMEOUT),
+        });
+        if let Some(why) = self.lost.lock().unwrap_or_else(|e| e.into_inner()).clone() {
+            return Err(Error::new(format!("the GPU device was lost ({why})")));
+        }
+        waited.map_err(|e| Error::new(format!("the GPU did not finish: {e}")))?;
+        for r in rx.iter() {
+            r.map_err(|e| Error::new(format!("the GPU readback failed: {e}")))?;
+        }
+        let read = |b: &wgpu::Buffer| -> Result<Vec<u32>> {
+            let view = b
+                .slice(..)
+                .get_mapped_range()
+                .map_err(|e| Error::new(format!("the GPU readback failed: {e}")))?;
+            Ok(bytemuck::cast_slice::<u8, u32>(&view).to_vec())
+        };
+        let mut out = read(&p.readback)?;
+        out.truncate(p.n_out);
+        if let (Some(b), Some(tick)) = (&p.stamps, self.tick_ns) {
+            let v = read(b)?;
+            let (t0, t1) = (
+                v[0] as u64 | (v[1] as u64) << 32,
+                v[2] as u64 | (v[3] as u64) << 32,
+            );
+            let ns = (t1.saturating_sub(t0) as f64 * tick) as u64;
+            self.device_ns.fetch_add(ns, Ordering::Relaxed);
+        }
+        Ok(out)
+    }
+}
+
+/// The `VoteKernel` on a `Gpu`.
+pub struct GpuVote {
+    gpu: Gpu,
+    vote: wgpu::ComputePipeline,
+    histograms: wgpu::ComputePipeline,
+}
+
+impl GpuVote {
+    /// Opens the adapter whose name contains `name` (or WGPU_ADAPTER_NAME), else the default.
+    pub fn new(name: Option<&str>) -> Result<GpuVote> {
+        GpuVote::on(Gpu::new(name)?)
+    }
+
+    pub fn on(gpu: Gpu) -> Result<GpuVote> {
+        Ok(GpuVote {
+            vote: gpu.pipeline("vote.wgsl", VOTE_WGSL, "vote")?,
+            histograms: gpu.pipeline("vote.wgsl", VOTE_WGSL, "histograms")?,
+            gpu,
+        })
+    }
+
+    pub fn gpu(&self) -> &Gpu {
+        &self.gpu
     }
 
     /// Runs `pipeline` over the anchors in chunks whose photons and results fit one binding;
@@ -175,7 +364,7 @@ impl GpuVote {
         let n = input.anchor.len();
         let mut out = Vec::with_capacity(n * per_anchor);
         let mut pending = VecDeque::new();
-        let max_elems = (self.max_binding / 16).max(1024) as usize;
+        let max_elems = (self.gpu.max_binding / 16).max(1024) as usize;
         let mut a0 = 0;
         while a0 < n {
             // Grow the chunk while the photons its anchors and partners span, and its results,
@@ -201,187 +390,24 @@ impl GpuVote {
             let mut p = *params;
             p.n_anchors = (a1 - a0) as u32;
             if pending.len() == 2 {
-                out.extend(self.finish(pending.pop_front().expect("two pending"))?);
+                out.extend(self.gpu.finish(pending.pop_front().expect("two pending"))?);
             }
-            pending.push_back(self.submit(
+            pending.push_back(self.gpu.submit(
                 pipeline,
-                &p,
-                &input.tq[lo..hi],
-                &input.yq[lo..hi],
-                &anchor,
-                &part,
+                bytemuck::bytes_of(&p),
+                &[
+                    bytemuck::cast_slice(&input.tq[lo..hi]),
+                    bytemuck::cast_slice(&input.yq[lo..hi]),
+                    bytemuck::cast_slice(&anchor),
+                    bytemuck::cast_slice(&part),
+                ],
                 (a1 - a0) * per_anchor,
+                [WORKGROUPS.min(p.n_anchors).max(1), 1, 1],
             )?);
             a0 = a1;
         }
         while let Some(p) = pending.pop_front() {
-            out.extend(self.finish(p)?);
-        }
-        Ok(out)
-    }
-
-    /// Uploads one chunk and submits its dispatch and readback copies, without waiting.
-    #[allow(clippy::too_many_arguments)]
-    fn submit(
-        &self,
-        pipeline: &wgpu::ComputePipeline,
-        params: &VoteParams,
-        tq: &[i32],
-        yq: &[i32],
-        anchor: &[u32],
-        part: &[[u32; 4]],
-        n_out: usize,
-    ) -> Result<Pending> {
-        let scope = Scope::push(&self.device);
-        let storage = |label: &str, bytes: &[u8]| {
-            // A binding may not be empty.
-            let contents = if bytes.is_empty() {
-                &[0u8; 16][..]
-            } else {
-                bytes
-            };
-            self.device
-                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some(label),
-                    contents,
-                    usage: wgpu::BufferUsages::STORAGE,
-                })
-        };
-        let uniform = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("params"),
-                contents: bytemuck::bytes_of(params),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-        let bufs = [
-            storage("tq", bytemuck::cast_slice(tq)),
-            storage("yq", bytemuck::cast_slice(yq)),
-            storage("anchors", bytemuck::cast_slice(anchor)),
-            storage("part", bytemuck::cast_slice(part)),
-        ];
-        let size = (n_out.max(4) * 4) as u64;
-        let result = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("result"),
-            size,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut entries = vec![wgpu::BindGroupEntry {
-            binding: 0,
-            resource: uniform.as_entire_binding(),
-        }];
-        entries.extend(bufs.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry {
-            binding: i as u32 + 1,
-            resource: b.as_entire_binding(),
-        }));
-        entries.push(wgpu::BindGroupEntry {
-            binding: 5,
-            resource: result.as_entire_binding(),
-        });
-        let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: None,
-            layout: &pipeline.get_bind_group_layout(0),
-            entries: &entries,
-        });
-        let stamps = self.tick_ns.map(|_| {
-            let set = self.device.create_query_set(&wgpu::QuerySetDescriptor {
-                label: Some("vote time"),
-                ty: wgpu::QueryType::Timestamp,
-                count: 2,
-            });
-            let resolve = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("stamps"),
-                size: 16,
-                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            });
-            let read = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("stamps readback"),
-                size: 16,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            (set, resolve, read)
-        });
-        let mut enc = self.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("votes"),
-                timestamp_writes: stamps.as_ref().map(|(set, _, _)| {
-                    wgpu::ComputePassTimestampWrites {
-                        query_set: set,
-                        beginning_of_pass_write_index: Some(0),
-                        end_of_pass_write_index: Some(1),
-                    }
-                }),
-            });
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(WORKGROUPS.min(params.n_anchors).max(1), 1, 1);
-        }
-        enc.copy_buffer_to_buffer(&result, 0, &readback, 0, size);
-        if let Some((set, resolve, read)) = &stamps {
-            enc.resolve_query_set(set, 0..2, resolve, 0);
-            enc.copy_buffer_to_buffer(resolve, 0, read, 0, 16);
-        }
-        let index = self.queue.submit([enc.finish()]);
-        scope
-            .pop()
-            .map_err(|e| Error::new(format!("the GPU rejected the votes: {e}")))?;
-        Ok(Pending {
-            readback,
-            stamps: stamps.map(|(_, _, read)| read),
-            n_out,
-            index,
-        })
-    }
-
-    /// Waits for a submitted chunk and reads its results (and its GPU time) back.
-    fn finish(&self, p: Pending) -> Result<Vec<u32>> {
-        let (tx, rx) = std::sync::mpsc::channel();
-        let bufs: Vec<&wgpu::Buffer> = std::iter::once(&p.readback).chain(&p.stamps).collect();
-        for b in &bufs {
-            let tx = tx.clone();
-            b.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-                let _ = tx.send(r);
-            });
-        }
-        drop(tx);
-        let waited = self.device.poll(wgpu::PollType::Wait {
-            submission_index: Some(p.index),
-            timeout: Some(DISPATCH_TIMEOUT),
-        });
-        if let Some(why) = self.lost.lock().unwrap_or_else(|e| e.into_inner()).clone() {
-            return Err(Error::new(format!("the GPU device was lost ({why})")));
-        }
-        waited.map_err(|e| Error::new(format!("the GPU did not finish the votes: {e}")))?;
-        for r in rx.iter() {
-            r.map_err(|e| Error::new(format!("the GPU readback failed: {e}")))?;
-        }
-        let read = |b: &wgpu::Buffer| -> Result<Vec<u32>> {
-            let view = b
-                .slice(..)
-                .get_mapped_range()
-                .map_err(|e| Error::new(format!("the GPU readback failed: {e}")))?;
-            Ok(bytemuck::cast_slice::<u8, u32>(&view).to_vec())
-        };
-        let mut out = read(&p.readback)?;
-        out.truncate(p.n_out);
-        if let (Some(b), Some(tick)) = (&p.stamps, self.tick_ns) {
-            let v = read(b)?;
-            let (t0, t1) = (
-                v[0] as u64 | (v[1] as u64) << 32,
-                v[2] as u64 | (v[3] as u64) << 32,
-            );
-            let ns = (t1.saturating_sub(t0) as f64 * tick) as u64;
-            self.device_ns.fetch_add(ns, Ordering::Relaxed);
+            out.extend(self.gpu.finish(p)?);
         }
         Ok(out)
     }
@@ -395,7 +421,7 @@ impl GpuVote {
 
 impl VoteBackend for GpuVote {
     fn name(&self) -> String {
-        format!("gpu ({})", self.info.name)
+        format!("gpu ({})", self.gpu.info.name)
     }
 
     fn vote(&self, params: &VoteParams, input: &VoteInput) -> Result<VoteOutput> {
@@ -405,8 +431,7 @@ impl VoteBackend for GpuVote {
     }
 
     fn device_seconds(&self) -> Option<f64> {
-        self.tick_ns
-            .map(|_| self.device_ns.load(Ordering::Relaxed) as f64 * 1e-9)
+        self.gpu.device_seconds()
     }
 }
 
@@ -438,17 +463,23 @@ impl Scope {
     }
 }
 
+/// naga parses and validates a shader, with no GPU: every shader has a test calling this.
+#[cfg(test)]
+pub(crate) fn validate_wgsl(source: &str) {
+    let module = naga::front::wgsl::parse_str(source)
+        .unwrap_or_else(|e| panic!("{}", e.emit_to_string(source)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{}", e.emit_to_string(source)));
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
-    fn the_shader_parses_and_validates() {
-        let module = naga::front::wgsl::parse_str(super::VOTE_WGSL)
-            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(super::VOTE_WGSL)));
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::default(),
-        )
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{}", e.emit_to_string(super::VOTE_WGSL)));
+    fn the_vote_shader_parses_and_validates() {
+        super::validate_wgsl(super::VOTE_WGSL);
     }
 }
