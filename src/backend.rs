@@ -7,7 +7,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use clap::ValueEnum;
 
 use crate::error::Result;
-use crate::gpu::GpuVote;
+use crate::gpu::{Gpu, GpuVote};
+use crate::hough::{CpuHough, GpuHough, HoughBackend};
 use crate::vote::{CpuVote, VoteBackend, VoteInput, VoteOutput, VoteParams};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -17,22 +18,59 @@ pub enum Choice {
     Cpu,
 }
 
-/// The backend for `choice`; `notice` tells the user of any fallback to the CPU.
+/// The vote backend for `choice`; `notice` tells the user of any fallback to the CPU.
 pub fn select(
     choice: Choice,
     adapter: Option<&str>,
     notice: fn(&str),
 ) -> Result<Box<dyn VoteBackend>> {
+    open(
+        choice,
+        adapter,
+        notice,
+        |gpu, auto| {
+            let gpu = GpuVote::on(gpu)?;
+            Ok(if auto {
+                Box::new(Fallback::new(gpu, notice)) as Box<dyn VoteBackend>
+            } else {
+                Box::new(gpu)
+            })
+        },
+        || Box::new(CpuVote),
+    )
+}
+
+/// The Hough accumulator's backend for `choice`. A GPU error mid-run is an error here (the
+/// baseline is for comparisons, which should not silently change device).
+pub fn select_hough(
+    choice: Choice,
+    adapter: Option<&str>,
+    notice: fn(&str),
+) -> Result<Box<dyn HoughBackend>> {
+    open(
+        choice,
+        adapter,
+        notice,
+        |gpu, _| Ok(Box::new(GpuHough::on(gpu)?) as Box<dyn HoughBackend>),
+        || Box::new(CpuHough),
+    )
+}
+
+fn open<T>(
+    choice: Choice,
+    adapter: Option<&str>,
+    notice: fn(&str),
+    gpu: impl FnOnce(Gpu, bool) -> Result<T>,
+    cpu: impl FnOnce() -> T,
+) -> Result<T> {
     match choice {
-        Choice::Cpu => Ok(Box::new(CpuVote)),
-        Choice::Gpu => Ok(Box::new(GpuVote::new(adapter)?)),
-        Choice::Auto => match GpuVote::new(adapter) {
-            Ok(gpu) => Ok(Box::new(Fallback::new(gpu, notice))),
+        Choice::Cpu => Ok(cpu()),
+        Choice::Gpu => gpu(Gpu::new(adapter)?, false),
+        Choice::Auto => match Gpu::new(adapter).and_then(|g| gpu(g, true)) {
+            Ok(b) => Ok(b),
             Err(e) => {
-                notice(&format!(
-                    "notice: {e}; running the votes on the CPU backend"
-                ));
-                Ok(Box::new(CpuVote))
+                notice(&format!("notice: {e}; running on the CPU backend"));
+                Ok(cpu())
             }
         },
     }

@@ -83,21 +83,22 @@ pub struct Extraction {
     pub pairs: u64,
 }
 
-/// One pass in time order with everything derived from it; read-only once built.
-struct Pass {
+/// One pass in time order with everything derived from it; read-only once built. Every method
+/// (VBSPC here, the baselines in `oc` and `hough`) starts from it.
+pub(crate) struct Pass {
     /// Input index of each time-ordered photon.
-    idx: Vec<u32>,
-    t: Vec<f64>,
-    r: Vec<f64>,
+    pub idx: Vec<u32>,
+    pub t: Vec<f64>,
+    pub r: Vec<f64>,
     /// Range with the gate's motion removed: what the votes see.
-    y: Vec<f64>,
+    pub y: Vec<f64>,
     /// Pulse number (distinct epoch) of each photon.
-    pulse: Vec<u32>,
-    period: f64,
+    pub pulse: Vec<u32>,
+    pub period: f64,
     /// Noise photons per pulse per metre of gate.
-    rho: f64,
-    y_lo: f64,
-    y_hi: f64,
+    pub rho: f64,
+    pub y_lo: f64,
+    pub y_hi: f64,
 }
 
 impl Pass {
@@ -148,12 +149,12 @@ impl Pass {
         Ok(pass)
     }
 
-    fn len(&self) -> usize {
+    pub fn len(&self) -> usize {
         self.t.len()
     }
 
     /// Pulses fired over `[a, b]`, counting those that saw no photon.
-    fn pulses_in(&self, a: f64, b: f64) -> f64 {
+    pub fn pulses_in(&self, a: f64, b: f64) -> f64 {
         (b - a) / self.period + 1.0
     }
 
@@ -576,14 +577,110 @@ fn merge_fragments(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cf
     }
 }
 
+/// The tail every method shares: seeds (photon sets, time-order indices) grown into fitted
+/// tracks, tested for significance and merged into `found`. Says whether a track was added.
+fn adopt(
+    pass: &Pass,
+    seeds: Vec<Vec<usize>>,
+    w: f64,
+    cfg: &Config,
+    found: &mut Vec<(Vec<usize>, Track)>,
+) -> bool {
+    let mut claimed = vec![false; pass.len()];
+    for &i in found.iter().flat_map(|(m, _)| m) {
+        claimed[i] = true;
+    }
+    let mut added = false;
+    for seed in seeds {
+        if found.len() >= cfg.max_targets {
+            break;
+        }
+        if seed.iter().filter(|&&i| claimed[i]).count() * 2 >= seed.len() {
+            continue;
+        }
+        let Some((members, track)) = grow(pass, &seed, w, cfg) else {
+            continue;
+        };
+        let shared = members.iter().filter(|&&i| claimed[i]).count();
+        if shared * 2 >= members.len() || !significant(pass, &track, cfg) {
+            continue;
+        }
+        for &i in &members {
+            claimed[i] = true;
+        }
+        found.push((members, track));
+        added = true;
+    }
+    merge_fragments(pass, found, w, cfg);
+    added
+}
+
+/// Labels in input order: a photon inside two tracks' bands goes to the one it fits best, in
+/// units of that track's spread.
+fn labels(pass: &Pass, found: &[(Vec<usize>, Track)], n: usize) -> Vec<u32> {
+    let mut labels = vec![0u32; n];
+    let mut best = vec![f64::INFINITY; pass.len()];
+    for (k, (members, track)) in found.iter().enumerate() {
+        for &i in members {
+            let z = (pass.r[i] - track.fit.eval(pass.t[i])).abs() / track.sigma;
+            if z < best[i] {
+                best[i] = z;
+                labels[pass.idx[i] as usize] = k as u32 + 1;
+            }
+        }
+    }
+    labels
+}
+
+/// Too few photons for any track: everything is noise.
+fn too_few(photons: &Photons, cfg: &Config) -> bool {
+    photons.len() < 2 * (cfg.max_degree + 2)
+}
+
+/// Another method's seeds (`oc`, `hough`) through the same growth, fit, test and labels as
+/// VBSPC's, so that the methods differ only in how they find their candidates. `seeder` gets
+/// the pass and the growth window (the first VBSPC window) and returns seeds strongest first.
+pub(crate) fn extract_seeded(
+    photons: &Photons,
+    cfg: &Config,
+    seeder: impl FnOnce(&Pass, f64) -> Result<Vec<Vec<usize>>>,
+) -> Result<Extraction> {
+    if too_few(photons, cfg) {
+        return Ok(Extraction {
+            labels: vec![0; photons.len()],
+            ..Default::default()
+        });
+    }
+    let clock = Instant::now();
+    let pass = Pass::new(photons)?;
+    let duration = pass.t[pass.len() - 1] - pass.t[0];
+    let w = cfg
+        .window
+        .unwrap_or(cfg.min_pulses * pass.period)
+        .min(duration.max(pass.period));
+    let mut timings = vec![("prepare", clock.elapsed().as_secs_f64())];
+    let clock = Instant::now();
+    let seeds = seeder(&pass, w)?;
+    timings.push(("seeds", clock.elapsed().as_secs_f64()));
+    let clock = Instant::now();
+    let mut found = Vec::new();
+    adopt(&pass, seeds, w, cfg, &mut found);
+    timings.push(("cluster+fit", clock.elapsed().as_secs_f64()));
+    Ok(Extraction {
+        labels: labels(&pass, &found, photons.len()),
+        tracks: found.into_iter().map(|(_, t)| t).collect(),
+        timings,
+        ..Default::default()
+    })
+}
+
 /// VBSPC over all photons of one pass.
 pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Result<Extraction> {
     let mut timings = Vec::new();
     let clock = Instant::now();
-    let mut labels = vec![0u32; photons.len()];
-    if photons.len() < 2 * (cfg.max_degree + 2) {
+    if too_few(photons, cfg) {
         return Ok(Extraction {
-            labels,
+            labels: vec![0; photons.len()],
             ..Default::default()
         });
     }
@@ -596,7 +693,6 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         .min(duration.max(pass.period));
     let mut found: Vec<(Vec<usize>, Track)> = Vec::new();
     let mut window = None;
-    let mut claimed = vec![false; pass.len()];
     let mut notes = Vec::new();
     let mut pairs = 0;
     loop {
@@ -609,33 +705,13 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             timings.push(("vote on the GPU", b - a));
         }
         let clock = Instant::now();
-        let mut added = false;
-        for seed in seeds(&pass, &votes, threshold, w, cfg) {
-            if found.len() >= cfg.max_targets {
-                break;
-            }
-            if seed.iter().filter(|&&i| claimed[i]).count() * 2 >= seed.len() {
-                continue;
-            }
-            let Some((members, track)) = grow(&pass, &seed, w, cfg) else {
-                continue;
-            };
-            let shared = members.iter().filter(|&&i| claimed[i]).count();
-            if shared * 2 >= members.len() || !significant(&pass, &track, cfg) {
-                continue;
-            }
-            for &i in &members {
-                claimed[i] = true;
-            }
-            found.push((members, track));
-            added = true;
-        }
-        merge_fragments(&pass, &mut found, w, cfg);
-        // Merging moves photons between tracks: what is claimed follows what was kept.
-        claimed.fill(false);
-        for &i in found.iter().flat_map(|(m, _)| m) {
-            claimed[i] = true;
-        }
+        let added = adopt(
+            &pass,
+            seeds(&pass, &votes, threshold, w, cfg),
+            w,
+            cfg,
+            &mut found,
+        );
         timings.push(("cluster+fit", clock.elapsed().as_secs_f64()));
         if added {
             window = Some(w);
@@ -657,21 +733,9 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         }
         w = next;
     }
-    // A photon inside two tracks' bands goes to the one it fits best, in units of that spread.
-    let mut best = vec![f64::INFINITY; pass.len()];
-    for (k, (members, track)) in found.iter().enumerate() {
-        for &i in members {
-            let z = (pass.r[i] - track.fit.eval(pass.t[i])).abs() / track.sigma;
-            if z < best[i] {
-                best[i] = z;
-                labels[pass.idx[i] as usize] = k as u32 + 1;
-            }
-        }
-    }
-    let tracks = found.into_iter().map(|(_, t)| t).collect();
     Ok(Extraction {
-        labels,
-        tracks,
+        labels: labels(&pass, &found, photons.len()),
+        tracks: found.into_iter().map(|(_, t)| t).collect(),
         window,
         timings,
         notes,

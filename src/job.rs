@@ -5,11 +5,11 @@ use std::path::{Path, PathBuf};
 
 use crate::crd;
 use crate::error::Result;
-use crate::extract::{extract, Config, Extraction};
+use crate::extract::{Config, Extraction};
+use crate::method::Method;
 use crate::output::{write_atomically, Trajectories};
 use crate::photons::Photons;
 use crate::table;
-use crate::vote::VoteBackend;
 
 /// Where `extract` writes.
 #[derive(Clone, Debug, Default)]
@@ -31,14 +31,14 @@ pub fn extract_file(
     input: &Path,
     out: &Outputs,
     cfg: &Config,
-    backend: &dyn VoteBackend,
+    method: &Method,
     lenient: bool,
 ) -> Result<Report> {
     if crd::is_crd_path(input) {
-        extract_crd(input, out, cfg, backend, lenient)
+        extract_crd(input, out, cfg, method, lenient)
     } else {
         let photons = table::read_photons(input)?;
-        let ex = extract(&photons, cfg, backend)?;
+        let ex = method.run(&photons, cfg)?;
         table::write_labels(input, &out.labels, &ex.labels)?;
         if let Some(p) = &out.trajectories {
             Trajectories::from_tracks(&ex.tracks, 1).write(p)?;
@@ -54,7 +54,7 @@ fn extract_crd(
     input: &Path,
     out: &Outputs,
     cfg: &Config,
-    backend: &dyn VoteBackend,
+    method: &Method,
     lenient: bool,
 ) -> Result<Report> {
     let (file, warnings) = crd::read(input, lenient)?;
@@ -68,7 +68,7 @@ fn extract_crd(
             t: pass.t.clone(),
             range: pass.range.clone(),
         };
-        let mut ex = extract(&photons, cfg, backend)?;
+        let mut ex = method.run(&photons, cfg)?;
         for l in ex.labels.iter_mut().filter(|l| **l != 0) {
             *l += next_id - 1;
         }

@@ -3,15 +3,20 @@
 //! Data flows one way: input ([`table`], [`crd`]) -> [`photons::Photons`] -> windows and votes
 //! ([`vote`], on the CPU or the GPU) -> core points, seeds and tracks ([`extract`], [`fit`],
 //! [`stats`]) -> labels and trajectories ([`output`]). [`sim`] and [`score`] make and judge
-//! synthetic passes.
+//! synthetic passes. The baselines [`oc`] (O-C residuals) and [`hough`] (parametric Hough, on
+//! the CPU or the GPU) share the pass preparation and the growth and fit of [`extract`].
 
 pub mod backend;
+pub mod compare;
 pub mod crd;
 pub mod error;
 pub mod extract;
 pub mod fit;
 pub mod gpu;
+pub mod hough;
 pub mod job;
+pub mod method;
+pub mod oc;
 pub mod output;
 pub mod photons;
 pub mod score;

@@ -6,13 +6,19 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 
 use vbspc::backend::{self, Choice};
+use vbspc::compare::{compare, Setup};
 use vbspc::error::{Error, Result};
-use vbspc::extract::{extract, Config};
+use vbspc::extract::Config;
+use vbspc::gpu::Gpu;
+use vbspc::hough::HoughBackend;
 use vbspc::job::{extract_file, Outputs};
+use vbspc::method::Method;
+use vbspc::oc::Prediction;
 use vbspc::output::{write_atomically, Trajectories};
 use vbspc::score::{classify, with_trajectories, Score};
 use vbspc::sim::{simulate, Scenario, Simulation};
 use vbspc::table;
+use vbspc::vote::VoteBackend;
 
 #[derive(Parser)]
 #[command(
@@ -86,6 +92,34 @@ enum Command {
     },
     /// List the GPU adapters wgpu can see.
     Devices,
+    /// O-C, Hough and VBSPC (CPU and GPU) on the same simulated passes, beside the paper's Table 1.
+    Compare {
+        /// The scene (the paper's Table 1 conditions by default).
+        #[arg(long, default_value = "table1")]
+        preset: String,
+        /// A TOML scenario file instead of a preset.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Runs, with seeds from the scenario's seed on.
+        #[arg(long, default_value_t = 10)]
+        runs: usize,
+        #[arg(long)]
+        seed: Option<u64>,
+        /// The time bias (s) of the prediction O-C gets.
+        #[arg(long, default_value_t = 0.1)]
+        prediction_bias: f64,
+        /// The Hough accumulator's memory budget (MiB).
+        #[arg(long, default_value_t = 64.0)]
+        hough_memory: f64,
+        /// auto: GPU rows when an adapter exists; gpu: insist; cpu: CPU rows only.
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Choice,
+        #[arg(long)]
+        adapter: Option<String>,
+        /// Also write the table as CSV.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+    },
     /// Simulate the paper's Table 1 scene, extract and score it: the built-in example.
     Demo {
         #[arg(long, default_value = "table1")]
@@ -103,9 +137,15 @@ struct RunArgs {
     /// GPU adapter name (substring); also WGPU_ADAPTER_NAME.
     #[arg(long)]
     adapter: Option<String>,
-    /// The method; only VBSPC exists so far.
-    #[arg(long, default_value = "vbspc", value_parser = ["vbspc"])]
-    method: String,
+    /// The method: VBSPC, or a baseline (O-C residuals, parametric Hough).
+    #[arg(long, value_enum, default_value = "vbspc")]
+    method: MethodName,
+    /// For --method oc: the prediction, PRED.csv (columns t, range; interpolated) or TRAJ.json.
+    #[arg(long)]
+    prediction: Option<PathBuf>,
+    /// For --method hough: the accumulator's memory budget (MiB); it sets the grid resolution.
+    #[arg(long, default_value_t = 64.0)]
+    hough_memory: f64,
     /// Detector single-shot precision (m): the vote tolerance.
     #[arg(long, default_value_t = Config::default().jitter)]
     jitter: f64,
@@ -155,8 +195,73 @@ impl RunArgs {
         })
     }
 
-    fn backend(&self) -> Result<Box<dyn vbspc::vote::VoteBackend>> {
-        backend::select(self.backend, self.adapter.as_deref(), |m| eprintln!("{m}"))
+    /// The backends and inputs the chosen method needs; `own` is the prediction to use for
+    /// O-C when no --prediction is given (a simulated scene's).
+    fn tools(&self, own: Option<Prediction>) -> Result<Tools> {
+        let notice = |m: &str| eprintln!("{m}");
+        let (adapter, choice) = (self.adapter.as_deref(), self.backend);
+        let mut tools = Tools {
+            vote: None,
+            hough: None,
+            prediction: None,
+            memory: mib(self.hough_memory, "hough-memory")?,
+        };
+        match self.method {
+            MethodName::Vbspc => tools.vote = Some(backend::select(choice, adapter, notice)?),
+            MethodName::Hough => {
+                tools.hough = Some(backend::select_hough(choice, adapter, notice)?)
+            }
+            MethodName::Oc => {
+                tools.prediction = Some(match (&self.prediction, own) {
+                    (Some(p), _) => Prediction::read(p)?,
+                    (None, Some(p)) => p,
+                    (None, None) => return Err(Error::new(
+                        "--method oc needs --prediction PRED.csv (columns t, range) or TRAJ.json",
+                    )),
+                })
+            }
+        }
+        Ok(tools)
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum MethodName {
+    Vbspc,
+    Oc,
+    Hough,
+}
+
+/// What one method needs, owned; `method()` lends it out.
+struct Tools {
+    vote: Option<Box<dyn VoteBackend>>,
+    hough: Option<Box<dyn HoughBackend>>,
+    prediction: Option<Prediction>,
+    memory: u64,
+}
+
+impl Tools {
+    fn method(&self) -> Method<'_> {
+        match (&self.vote, &self.hough, &self.prediction) {
+            (Some(v), _, _) => Method::Vbspc(v.as_ref()),
+            (_, Some(h), _) => Method::Hough {
+                memory: self.memory,
+                backend: h.as_ref(),
+            },
+            (_, _, Some(p)) => Method::Oc(p),
+            _ => unreachable!("RunArgs::tools sets one"),
+        }
+    }
+}
+
+/// A memory size in MiB as bytes.
+fn mib(v: f64, name: &str) -> Result<u64> {
+    if v.is_finite() && v > 0.0 && v < 1e7 {
+        Ok((v * (1u64 << 20) as f64) as u64)
+    } else {
+        Err(Error::new(format!(
+            "--{name} must be a positive number of MiB, not {v}"
+        )))
     }
 }
 
@@ -247,13 +352,14 @@ fn run(cli: Cli) -> Result<()> {
             run,
         } => {
             let cfg = run.config()?;
-            let backend = run.backend()?;
+            let tools = run.tools(None)?;
+            let method = tools.method();
             let out = Outputs {
                 labels: output,
                 trajectories,
                 crd_out,
             };
-            let report = extract_file(&input, &out, &cfg, backend.as_ref(), lenient)?;
+            let report = extract_file(&input, &out, &cfg, &method, lenient)?;
             if report.warnings > 0 {
                 eprintln!(
                     "warning: {} malformed record(s) in {} skipped (--lenient)",
@@ -264,9 +370,9 @@ fn run(cli: Cli) -> Result<()> {
             for (name, n, ex) in &report.passes {
                 let found = ex.labels.iter().filter(|&&l| l != 0).count();
                 eprintln!(
-                    "{name}: {n} photons, {} target(s), {found} signal photons, backend {}",
+                    "{name}: {n} photons, {} target(s), {found} signal photons, {}",
                     ex.tracks.len(),
-                    backend.name()
+                    method.describe()
                 );
                 for note in &ex.notes {
                     eprintln!("  note: {note}");
@@ -374,10 +480,56 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Compare {
+            preset,
+            scenario: file,
+            runs,
+            seed,
+            prediction_bias,
+            hough_memory,
+            backend,
+            adapter,
+            csv,
+        } => {
+            let sc = scenario(&preset, file.as_deref(), seed, None)?;
+            if runs == 0 {
+                return Err(Error::new("--runs must be at least 1"));
+            }
+            if !prediction_bias.is_finite() {
+                return Err(Error::new("--prediction-bias must be a number of seconds"));
+            }
+            let gpu = match backend {
+                Choice::Cpu => None,
+                Choice::Gpu => Some(Gpu::new(adapter.as_deref())?),
+                Choice::Auto => match Gpu::new(adapter.as_deref()) {
+                    Ok(g) => Some(g),
+                    Err(e) => {
+                        eprintln!("notice: {e}; comparing the CPU backends only");
+                        None
+                    }
+                },
+            };
+            let setup = Setup {
+                runs,
+                bias: prediction_bias,
+                memory: mib(hough_memory, "hough-memory")?,
+                gpu,
+            };
+            let c = compare(&sc, &Config::default(), &setup)?;
+            print!("{}", c.table());
+            if let Some(p) = csv {
+                write_atomically(&p, |w| w.write_all(c.csv().as_bytes()))?;
+            }
+            Ok(())
+        }
         Command::Demo { preset, run } => {
             let cfg = run.config()?;
-            let backend = run.backend()?;
             let sc = scenario(&preset, None, None, None)?;
+            let own = Prediction::sampled(sc.t_start, sc.t_start + sc.duration, |t| {
+                sc.prediction(t).unwrap_or(0.0)
+            });
+            let tools = run.tools(Some(own))?;
+            let method = tools.method();
             let sim = simulate(&sc);
             println!(
                 "scene '{preset}': {} Hz for {} s, P_s {}, noise {:.2} photons per pulse: {} photons ({} signal)",
@@ -389,14 +541,17 @@ fn run(cli: Cli) -> Result<()> {
                 sim.truth.iter().filter(|&&k| k != 0).count()
             );
             let clock = std::time::Instant::now();
-            let ex = extract(&sim.photons, &cfg, backend.as_ref())?;
+            let ex = method.run(&sim.photons, &cfg)?;
             let ms = clock.elapsed().as_secs_f64() * 1e3;
             println!(
-                "VBSPC on the {} backend: {} target(s) in {ms:.1} ms, search window T = {}",
-                backend.name(),
+                "{}: {} target(s) in {ms:.1} ms, search window T = {}",
+                method.describe(),
                 ex.tracks.len(),
                 ex.window.map_or("-".into(), |w| format!("{w:.2} s"))
             );
+            for note in &ex.notes {
+                println!("note: {note}");
+            }
             let traj = Trajectories::from_tracks(&ex.tracks, 1);
             let s = with_trajectories(
                 classify(&sim.truth, &ex.labels),

@@ -6,6 +6,8 @@ use std::process::Command;
 
 use vbspc::extract::{extract, Config};
 use vbspc::gpu::GpuVote;
+use vbspc::hough::{extract_hough, CpuHough, GpuHough, HoughBackend, HoughParams};
+use vbspc::oc::{extract_oc, Prediction};
 use vbspc::score::classify;
 use vbspc::sim::{simulate, Scenario};
 use vbspc::vote::{anchor_histograms, CpuVote, VoteBackend, VoteInput, VoteParams};
@@ -91,16 +93,21 @@ fn labels_do_not_depend_on_the_thread_count() {
 }
 
 /// Random photons, some on a line, quantised like the pipeline does.
-fn random_input(seed: u64, n: usize) -> (VoteParams, VoteInput) {
+/// A small deterministic generator: `next(m)` is uniform-ish in `0..m`.
+fn lcg(seed: u64) -> impl FnMut(u64) -> u64 {
     let mut x = seed
         .wrapping_mul(6364136223846793005)
         .wrapping_add(1442695040888963407);
-    let mut next = |m: u64| {
+    move |m| {
         x = x
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
         (x >> 33) % m
-    };
+    }
+}
+
+fn random_input(seed: u64, n: usize) -> (VoteParams, VoteInput) {
+    let mut next = lcg(seed);
     let mut tq: Vec<i32> = (0..n).map(|_| next(20_000) as i32).collect();
     tq.sort_unstable();
     let yq: Vec<i32> = tq
@@ -166,6 +173,104 @@ fn gpu_labels_equal_cpu_labels() {
         let on_gpu = extract(&sim.photons, &cfg, &gpu).unwrap();
         assert_eq!(cpu.labels, on_gpu.labels, "{preset}: labels differ");
     }
+}
+
+#[test]
+fn gpu_hough_accumulator_equals_cpu_accumulator() {
+    let Some(gpu) = gpu() else { return };
+    let hough = GpuHough::on(gpu.gpu().clone()).unwrap();
+    for seed in 0..3 {
+        let mut next = lcg(100 + seed);
+        let n = 500 + next(3000) as usize;
+        let u: Vec<i32> = (0..n).map(|_| next(2049) as i32 - 1024).collect();
+        let y: Vec<i32> = (0..n).map(|_| next(20_000) as i32).collect();
+        let p = HoughParams {
+            n_a: 20 + next(40) as u32,
+            n_b: 20 + next(40) as u32,
+            n_c: 30 + next(60) as u32,
+            n_photons: n as u32,
+            a0: -(next(20_000) as i32),
+            da: 50 + next(500) as i32,
+            b0: -(next(20_000) as i32),
+            db: 50 + next(500) as i32,
+            c0: next(3000) as i32,
+            cw: 20 + next(300) as i32,
+            _pad: [0; 2],
+        };
+        let cpu = CpuHough.accumulate(&p, &u, &y).unwrap();
+        assert!(
+            cpu.iter().any(|&v| v > 1),
+            "seed {seed}: a trivial accumulator"
+        );
+        assert_eq!(cpu, hough.accumulate(&p, &u, &y).unwrap(), "seed {seed}");
+    }
+}
+
+#[test]
+fn baselines_find_the_target_and_oc_survives_a_time_bias() {
+    let cfg = Config::default();
+    let sc = Scenario::preset("table1").unwrap();
+    let sim = simulate(&sc);
+    // A 2 s bias moves the signal's O-C residual by about a metre over the pass.
+    for bias in [0.0, 2.0] {
+        let biased = Scenario {
+            time_bias: bias,
+            ..sc.clone()
+        };
+        let p = Prediction::sampled(0.0, sc.duration, |t| biased.prediction(t).unwrap());
+        let ex = extract_oc(&sim.photons, &p, &cfg).unwrap();
+        let f1 = classify(&sim.truth, &ex.labels).f1;
+        assert!(f1 >= 0.95, "O-C with a {bias} s bias: F1 {f1}");
+    }
+    let ex = extract_hough(&sim.photons, &cfg, 16 << 20, &CpuHough).unwrap();
+    let f1 = classify(&sim.truth, &ex.labels).f1;
+    assert!(f1 >= 0.95, "Hough: F1 {f1}");
+    assert!(ex.notes[0].starts_with("Hough grid"), "{:?}", ex.notes);
+    let noise = simulate(&Scenario::preset("noise").unwrap());
+    let ex = extract_hough(&noise.photons, &cfg, 16 << 20, &CpuHough).unwrap();
+    assert!(ex.tracks.is_empty(), "Hough found a target in noise");
+}
+
+#[test]
+fn compare_lists_every_method_beside_the_paper() {
+    let d = scratch("compare");
+    let csv = d.join("compare.csv");
+    let o = bin()
+        .args(["compare", "--runs", "1", "--csv", csv.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert!(rows[0].starts_with("method,recall,accuracy,precision,f1"));
+    let methods: Vec<&str> = rows[1..]
+        .iter()
+        .map(|r| r.split(',').next().unwrap())
+        .collect();
+    // In CI the GPU rows must be there (lavapipe); elsewhere they appear when an adapter does.
+    let want: &[&str] = if std::env::var("CI").is_ok_and(|v| v == "true") {
+        &[
+            "O-C (cpu)",
+            "Hough (cpu)",
+            "Hough (gpu)",
+            "VBSPC (cpu)",
+            "VBSPC (gpu)",
+        ]
+    } else {
+        &["O-C (cpu)", "Hough (cpu)", "VBSPC (cpu)"]
+    };
+    for m in want {
+        assert!(methods.contains(m), "{m} missing from {methods:?}");
+    }
+    for r in &rows[1..] {
+        let f1: f64 = r.split(',').nth(4).unwrap().parse().unwrap();
+        assert!(f1 >= 0.9, "{r}");
+    }
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        table.contains("paper:") && table.contains("Hough grid"),
+        "{table}"
+    );
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
@@ -315,6 +420,33 @@ fn simulate_extract_score_round_trip_keeps_rows_and_columns() {
         o.status.success() && report.contains("F1") && report.contains("trajectory RMS error"),
         "{report}"
     );
+    // The baselines write the same formats; O-C takes a TRAJ.json as its prediction.
+    let vbspc_header = out.lines().next().unwrap().to_string();
+    for extra in [
+        &["--method", "hough"][..],
+        &["--method", "oc", "--prediction", &s(&traj)],
+    ] {
+        let (l2, t2) = (d.join("l2.csv"), d.join("t2.json"));
+        let o = extract_cli(
+            &photons,
+            &l2,
+            &[&["--trajectories", &s(&t2)][..], extra].concat(),
+        );
+        assert!(
+            o.status.success(),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let text = std::fs::read_to_string(&l2).unwrap();
+        assert_eq!(text.lines().next().unwrap(), vbspc_header, "{extra:?}");
+        assert_eq!(text.lines().count(), rows.len() + 1, "{extra:?}");
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&t2).unwrap()).unwrap();
+        assert_eq!(v["targets"][0]["id"], 1, "{extra:?}");
+    }
+    let o = extract_cli(&photons, &d.join("l3.csv"), &["--method", "oc"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("--prediction"), "{err}");
 }
 
 #[test]

@@ -1,0 +1,39 @@
+//! The methods `extract` can run on a pass: VBSPC, and the two baselines it is compared with.
+//! All three share the pass preparation, the growth, the fit and the output formats.
+
+use crate::error::Result;
+use crate::extract::{extract, Config, Extraction};
+use crate::hough::{extract_hough, HoughBackend};
+use crate::oc::{extract_oc, Prediction};
+use crate::photons::Photons;
+use crate::vote::VoteBackend;
+
+pub enum Method<'a> {
+    Vbspc(&'a dyn VoteBackend),
+    /// O-C residuals against a prediction.
+    Oc(&'a Prediction),
+    /// The parametric Hough transform with an accumulator of at most `memory` bytes.
+    Hough {
+        memory: u64,
+        backend: &'a dyn HoughBackend,
+    },
+}
+
+impl Method<'_> {
+    pub fn run(&self, photons: &Photons, cfg: &Config) -> Result<Extraction> {
+        match self {
+            Method::Vbspc(b) => extract(photons, cfg, *b),
+            Method::Oc(p) => extract_oc(photons, p, cfg),
+            Method::Hough { memory, backend } => extract_hough(photons, cfg, *memory, *backend),
+        }
+    }
+
+    /// What ran, for the user: the method and where.
+    pub fn describe(&self) -> String {
+        match self {
+            Method::Vbspc(b) => format!("vbspc, backend {}", b.name()),
+            Method::Oc(_) => "oc, cpu".into(),
+            Method::Hough { backend, .. } => format!("hough, backend {}", backend.name()),
+        }
+    }
+}
