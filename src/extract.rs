@@ -695,6 +695,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     let mut window = None;
     let mut notes = Vec::new();
     let mut pairs = 0;
+    let mut idle = 0;
     loop {
         let clock = Instant::now();
         let on_device = backend.device_seconds();
@@ -705,6 +706,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             timings.push(("vote on the GPU", b - a));
         }
         let clock = Instant::now();
+        let before: usize = found.iter().map(|(m, _)| m.len()).sum();
         let added = adopt(
             &pass,
             seeds(&pass, &votes, threshold, w, cfg),
@@ -716,9 +718,13 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         if added {
             window = Some(w);
         }
-        // Algorithm 1, step 3: double T while nothing (new) is found, up to the whole pass;
-        // once a target is found, one doubling that adds none ends the search.
-        let stalled = !found.is_empty() && !added;
+        // Algorithm 1, step 3: double T while nothing (new) is found, up to the whole pass.
+        // Once a target is found, two doublings in a row that neither add a track nor grow
+        // one end the search: a track found in part at one T often needs a longer T for the
+        // seeds of its other parts, which then merge with it.
+        let after: usize = found.iter().map(|(m, _)| m.len()).sum();
+        idle = if added || after > before { 0 } else { idle + 1 };
+        let stalled = !found.is_empty() && idle >= 2;
         if stalled || found.len() >= cfg.max_targets || cfg.window.is_some() || w >= duration {
             break;
         }
