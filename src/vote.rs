@@ -182,7 +182,9 @@ pub trait VoteBackend: Sync {
     }
 }
 
-/// The reference backend: anchors in parallel on the CPU's threads.
+/// The CPU backend: anchors in parallel on the CPU's threads, each through `FastAnchor`, which
+/// gives exactly `anchor_histograms` + `anchor_peak` (a test holds them equal) in a fraction of
+/// the time.
 pub struct CpuVote;
 
 impl VoteBackend for CpuVote {
@@ -192,19 +194,112 @@ impl VoteBackend for CpuVote {
 
     fn vote(&self, params: &VoteParams, input: &VoteInput) -> crate::error::Result<VoteOutput> {
         use rayon::prelude::*;
-        let nb = params.n_bins as usize;
         let pairs: Vec<(u32, u32)> = (0..input.anchor.len())
             .into_par_iter()
             .map_init(
-                || vec![0u32; 2 * nb],
-                |hist, a| {
-                    anchor_histograms(params, input, a, hist);
-                    anchor_peak(params, hist)
-                },
+                || FastAnchor::new(params),
+                |fast, a| fast.vote(params, input, a),
             )
             .collect();
         let (score, rank) = pairs.into_iter().unzip();
         Ok(VoteOutput { score, rank })
+    }
+}
+
+/// One anchor's votes without integer division and with a cheap peak scan; same results as the
+/// reference functions.
+///
+/// Binning: `floor(floor(n / |dt|) / w) = floor(n / (|dt| w))` for integers. For a quotient
+/// that lands in a bin (`|q| < n_bins <= 2^12`) the f64 product `n * (1 / (|dt| w))`, shifted by
+/// `2^24` to keep the truncation positive, lies within `2^-26` of the exact value, while a
+/// quotient that is not an integer is at least `1 / (|dt| w) >= 2^-16` below the next one; so
+/// adding `2^-20` before truncating gives the exact floor (a quotient far outside the bins
+/// stays outside). Where `half * bin_width > 2^16` that gap is too small and the integer path
+/// is used.
+///
+/// Peak: the triangle sums of both sides are computed once, padded so that every curvature
+/// offset reads inside the array, and the scan visits curvature offsets in rank order, so a
+/// strict `>` keeps the smallest rank among equal scores.
+pub struct FastAnchor {
+    hist: Vec<u32>,
+    /// `1 / (d * bin_width)` for `d` in `0..=half`.
+    inv: Vec<f64>,
+    tri: [Vec<u32>; 2],
+    exact: bool,
+}
+
+const BIAS: f64 = (1u64 << 24) as f64 + 1.0 / (1u64 << 20) as f64;
+
+impl FastAnchor {
+    pub fn new(p: &VoteParams) -> FastAnchor {
+        let pad = p.max_curv as usize + 1;
+        let len = p.n_bins as usize + 2 * pad;
+        FastAnchor {
+            hist: vec![0; 2 * p.n_bins as usize],
+            inv: (0..=p.half)
+                .map(|d| 1.0 / (d.max(1) as f64 * p.bin_width as f64))
+                .collect(),
+            tri: [vec![0; len], vec![0; len]],
+            exact: p.half as u64 * p.bin_width as u64 <= 1 << 16,
+        }
+    }
+
+    pub fn vote(&mut self, p: &VoteParams, input: &VoteInput, a: usize) -> (u32, u32) {
+        if !self.exact {
+            anchor_histograms(p, input, a, &mut self.hist);
+            return anchor_peak(p, &self.hist);
+        }
+        let nb = p.n_bins as usize;
+        self.hist.fill(0);
+        let i = input.anchor[a] as usize;
+        let (ti, yi) = (input.tq[i], input.yq[i]);
+        let r = input.part[a];
+        let (half, centre) = (p.half as i32, (nb / 2) as i32 - (1 << 24));
+        for (side, lo, hi) in [(0, r[0], r[1]), (1, r[2], r[3])] {
+            let h = &mut self.hist[side * nb..(side + 1) * nb];
+            for j in lo as usize..hi as usize {
+                let dt = input.tq[j] - ti;
+                let n = (input.yq[j] - yi) * half * dt.signum();
+                let k = ((n as f64 * self.inv[dt.unsigned_abs() as usize] + BIAS) as i32) + centre;
+                if (k as u32) < nb as u32 {
+                    h[k as usize] += 1;
+                }
+            }
+        }
+        let pad = p.max_curv as usize + 1;
+        for side in 0..2 {
+            let h = &self.hist[side * nb..(side + 1) * nb];
+            let t = &mut self.tri[side];
+            t.fill(0);
+            for (m, &v) in h.iter().enumerate() {
+                // h[m] adds to tri(m - 1), 2 tri(m) and tri(m + 1).
+                t[pad + m - 1] += v;
+                t[pad + m] += 2 * v;
+                t[pad + m + 1] += v;
+            }
+        }
+        // No offset can beat the two sides' maxima together: once reached, the scan is done.
+        let bound = self.tri[0].iter().max().unwrap_or(&0) + self.tri[1].iter().max().unwrap_or(&0);
+        let mut best = (0u32, 0u32);
+        for o in 0..=2 * p.max_curv {
+            if best.0 == bound {
+                break;
+            }
+            let c = if o % 2 == 1 {
+                -((o + 1) as i32) / 2
+            } else {
+                (o / 2) as i32
+            };
+            let before = &self.tri[0][(pad as i32 - c) as usize..];
+            let after = &self.tri[1][(pad as i32 + c) as usize..];
+            for k in 0..nb {
+                let s = before[k] + after[k];
+                if s > best.0 {
+                    best = (s, o * p.n_bins + k as u32);
+                }
+            }
+        }
+        best
     }
 }
 
@@ -248,6 +343,53 @@ mod tests {
         assert_eq!((k, c), (52, 0));
         // Anchor 10 has 8 partners (3 to 10 steps) on each side, all in one bin, weighted 2.
         assert_eq!(out.score[10], 32);
+    }
+
+    #[test]
+    fn the_fast_anchor_equals_the_reference() {
+        let mut x = 12345u64;
+        let mut next = |m: u64| {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 33) % m
+        };
+        for round in 0..40 {
+            let n = 50 + next(400) as usize;
+            let mut tq: Vec<i32> = (0..n).map(|_| next(8000) as i32).collect();
+            tq.sort_unstable();
+            // Exact multiples of the bin edges are the hard case for the float path.
+            let yq: Vec<i32> = tq
+                .iter()
+                .map(|&t| {
+                    if next(3) == 0 {
+                        5000 + t / 8
+                    } else {
+                        next(1 << 20) as i32
+                    }
+                })
+                .collect();
+            let p = VoteParams {
+                n_bins: 2 * (16 + next(600) as u32),
+                bin_width: 1 + next(if round % 2 == 0 { 64 } else { 200 }) as u32,
+                half: 1024,
+                min_dt: 1 + next(300) as u32,
+                max_curv: next(MAX_CURV as u64 + 1) as u32,
+                n_anchors: 0,
+                _pad: [0; 2],
+            };
+            let input = VoteInput::with_all_anchors(tq, yq, p.half, p.min_dt);
+            let mut fast = FastAnchor::new(&p);
+            let mut hist = vec![0; 2 * p.n_bins as usize];
+            for a in 0..n {
+                anchor_histograms(&p, &input, a, &mut hist);
+                assert_eq!(
+                    fast.vote(&p, &input, a),
+                    anchor_peak(&p, &hist),
+                    "round {round}, anchor {a}, {p:?}"
+                );
+            }
+        }
     }
 
     #[test]
