@@ -515,7 +515,8 @@ fn track_fit(pass: &Pass, members: &[usize], max_deg: usize) -> Option<Piecewise
 /// Is the track more than noise lines up by chance? Counted in a fixed band of twice the
 /// configured jitter about the fit (a band fitted to the chosen photons would shrink onto any
 /// chance alignment), against the number of distinct polynomials of the track's degree that
-/// the gate holds at that resolution (the look-elsewhere effect).
+/// the gate holds at that resolution and the number of places in the pass a track of its
+/// length could stand (the look-elsewhere effect).
 fn significant(pass: &Pass, track: &Track, cfg: &Config) -> bool {
     let half = 2.0 * cfg.jitter;
     let (a, b) = track.fit.span();
@@ -533,7 +534,12 @@ fn significant(pass: &Pass, track: &Track, cfg: &Config) -> bool {
         .max()
         .unwrap_or(0);
     let cells = ((pass.y_hi - pass.y_lo) / (2.0 * half)).max(2.0);
-    let ln_trials = (degree as f64 + 1.0) * cells.ln() * track.fit.segments.len() as f64;
+    // A short track could have stood anywhere in the pass: as many trials again as spans of
+    // its length fit in the pass.
+    let (first, last) = (pass.t[0], pass.t[pass.len() - 1]);
+    let placements = (pass.pulses_in(first, last) / pass.pulses_in(a, b)).max(1.0);
+    let ln_trials =
+        (degree as f64 + 1.0) * cells.ln() * track.fit.segments.len() as f64 + placements.ln();
     ln_poisson_tail(n as u64, mu) < cfg.false_alarm.ln() - ln_trials
 }
 
