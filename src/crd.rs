@@ -38,6 +38,48 @@ pub struct CrdFile {
     pub passes: Vec<CrdPass>,
 }
 
+/// Writes the header records of a simulated CRD v2 full-rate file.
+pub fn write_header(w: &mut dyn std::io::Write) -> std::io::Result<()> {
+    writeln!(w, "H1 CRD  2 2026 12 13 00")?;
+    writeln!(w, "H2 SIMU 9999 99 99  4 na")?;
+    writeln!(w, "H3 simulated 9999999 9999 99999 0 0 0")
+}
+
+/// Writes one pass (H4 .. H8) of range records starting at `start_sod` (s of the day): the
+/// filter flag is 2 for `signal` records and 1 for the others, so a station-flag comparison of
+/// a simulated file is a comparison with the truth.
+pub fn write_pass(
+    w: &mut dyn std::io::Write,
+    start_sod: f64,
+    t: &[f64],
+    range: &[f64],
+    signal: &[bool],
+) -> std::io::Result<()> {
+    let hms = |sod: f64| {
+        let s = sod.clamp(0.0, 86_399.0) as u32;
+        format!("{:2} {:2} {:2}", s / 3600, s / 60 % 60, s % 60)
+    };
+    let end = t.iter().copied().fold(start_sod, f64::max);
+    writeln!(
+        w,
+        "H4  0 2026 12 13 {} 2026 12 13 {}  0 0 0 0 1 0 2 0",
+        hms(start_sod),
+        hms(end)
+    )?;
+    writeln!(w, "C0 0  532.000 std1 sim")?;
+    for i in 0..t.len() {
+        let tof = 2.0 * range[i] / C;
+        let flag = if signal[i] { 2 } else { 1 };
+        writeln!(w, "10 {:.12} {tof:.12} std1 2 {flag} 0 0 na na", t[i])?;
+    }
+    writeln!(w, "H8")
+}
+
+/// Ends a simulated file.
+pub fn write_footer(w: &mut dyn std::io::Write) -> std::io::Result<()> {
+    writeln!(w, "H9")
+}
+
 /// True when the path's extension is frd, fr2 or crd (any case).
 pub fn is_crd_path(path: &Path) -> bool {
     path.extension().and_then(|e| e.to_str()).is_some_and(|e| {
@@ -156,8 +198,10 @@ struct Scanner<'p> {
     version: Option<u8>,
     station: String,
     target: String,
-    passes: Vec<CrdPass>,
-    /// Whether the last pass still takes range records (between H4 and H8/H9).
+    /// The pass being read, and those complete but not yet handed on.
+    current: Option<CrdPass>,
+    done: Vec<CrdPass>,
+    /// Whether the current pass still takes range records (between H4 and H8/H9).
     open: bool,
     /// Previous raw seconds of day in the open pass (seeded with H4's start) and the midnight offset.
     prev_sod: Option<f64>,
@@ -196,12 +240,13 @@ impl Scanner<'_> {
     }
 
     fn open_pass(&mut self, start: &str) {
-        self.passes.push(CrdPass {
+        let next = CrdPass {
             station: self.station.clone(),
             target: self.target.clone(),
             start: start.to_string(),
             ..CrdPass::default()
-        });
+        };
+        self.done.extend(self.current.replace(next));
         self.open = true;
         self.prev_sod = None;
         self.day_offset = 0.0;
@@ -259,7 +304,7 @@ impl Scanner<'_> {
                         format!("bad start time {y} {mo} {d} {h} {mi} {s}"),
                     ));
                 }
-                if let Some(p) = self.passes.last_mut() {
+                if let Some(p) = self.current.as_mut() {
                     p.start = format!("{y:04}-{mo:02}-{d:02} {h:02}:{mi:02}:{s:02}");
                 }
                 self.prev_sod = Some(f64::from(h * 3600 + mi * 60 + s));
@@ -298,7 +343,7 @@ impl Scanner<'_> {
                 }
                 self.prev_sod = Some(sod);
                 let t = sod + self.day_offset;
-                if let Some(p) = self.passes.last_mut() {
+                if let Some(p) = self.current.as_mut() {
                     p.t.push(t);
                     p.range.push(C * tof / 2.0);
                     p.flag.push(flag);
@@ -318,6 +363,50 @@ impl Scanner<'_> {
     }
 }
 
+impl<'p> Scanner<'p> {
+    fn new(path: &'p Path) -> Self {
+        Scanner {
+            path,
+            version: None,
+            station: "?".into(),
+            target: "?".into(),
+            current: None,
+            done: Vec::new(),
+            open: false,
+            prev_sod: None,
+            day_offset: 0.0,
+            records: 0,
+        }
+    }
+
+    /// One line; a malformed record is an error, or under `lenient` a count in `warnings`.
+    fn feed(
+        &mut self,
+        line: &str,
+        (number, at): (usize, usize),
+        spans: Option<&mut Vec<FlagSpan>>,
+        (lenient, warnings): (bool, &mut usize),
+    ) -> Result<()> {
+        let mut toks = Vec::new();
+        split_tokens(line, &mut toks);
+        match self.record(&toks, number, at, spans) {
+            Err(_) if lenient => {
+                *warnings += 1;
+                Ok(())
+            }
+            r => r,
+        }
+    }
+
+    fn finish(&mut self) -> Result<u8> {
+        if self.records == 0 {
+            return Err(Error::file(self.path, "no CRD records (not a CRD file?)"));
+        }
+        self.done.extend(self.current.take());
+        Ok(self.version.unwrap_or(0))
+    }
+}
+
 fn scan(
     path: &Path,
     text: &str,
@@ -331,38 +420,70 @@ fn scan(
     if body.trim().is_empty() {
         return Err(Error::file(path, "empty file"));
     }
-    let mut sc = Scanner {
-        path,
-        version: None,
-        station: "?".into(),
-        target: "?".into(),
-        passes: Vec::new(),
-        open: false,
-        prev_sod: None,
-        day_offset: 0.0,
-        records: 0,
-    };
+    let mut sc = Scanner::new(path);
     let mut warnings = 0;
-    let mut toks = Vec::new();
     for (i, line) in body.split('\n').enumerate() {
-        split_tokens(line, &mut toks);
-        match sc.record(&toks, i + 1, at, spans.as_deref_mut()) {
-            Ok(()) => {}
-            Err(_) if lenient => warnings += 1,
-            Err(e) => return Err(e),
-        }
+        sc.feed(
+            line,
+            (i + 1, at),
+            spans.as_deref_mut(),
+            (lenient, &mut warnings),
+        )?;
         at += line.len() + 1;
     }
-    if sc.records == 0 {
-        return Err(Error::file(path, "no CRD records (not a CRD file?)"));
-    }
+    let version = sc.finish()?;
     Ok((
         CrdFile {
-            version: sc.version.unwrap_or(0),
-            passes: sc.passes,
+            version,
+            passes: sc.done,
         },
         warnings,
     ))
+}
+
+/// Streams a file pass by pass to `each` (memory: one pass), with the bytes read so far; returns
+/// the malformed records skipped under `lenient`.
+pub fn for_each_pass(
+    path: &Path,
+    lenient: bool,
+    mut each: impl FnMut(CrdPass, u64) -> Result<()>,
+) -> Result<usize> {
+    use std::io::BufRead;
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut reader = std::io::BufReader::new(file);
+    let mut sc = Scanner::new(path);
+    let (mut warnings, mut buf) = (0, Vec::new());
+    let (mut number, mut read, mut blank) = (0, 0u64, true);
+    loop {
+        buf.clear();
+        let n = reader
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| Error::io(path, e))?;
+        if n == 0 {
+            break;
+        }
+        number += 1;
+        read += n as u64;
+        let mut line = String::from_utf8_lossy(&buf);
+        if number == 1 {
+            if let Some(rest) = line.strip_prefix('\u{feff}') {
+                line = rest.to_string().into();
+            }
+        }
+        blank &= line.trim().is_empty();
+        sc.feed(&line, (number, 0), None, (lenient, &mut warnings))?;
+        for pass in sc.done.drain(..) {
+            each(pass, read)?;
+        }
+    }
+    if blank {
+        return Err(Error::file(path, "empty file"));
+    }
+    sc.finish()?;
+    for pass in sc.done.drain(..) {
+        each(pass, read)?;
+    }
+    Ok(warnings)
 }
 
 #[cfg(test)]
@@ -581,6 +702,22 @@ h4 0 2020 1 1 23 59 59 2020 1 2 0 5 0 0 0 0 0 1 0 2 0\n10 0.25 0.01 std 2 2 0 0\
         ] {
             let _ = parse(p(), junk, true);
             let _ = parse(p(), junk, false);
+        }
+    }
+
+    #[test]
+    fn streaming_gives_the_passes_of_a_whole_read() {
+        let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/crd");
+        for e in std::fs::read_dir(data).unwrap() {
+            let path = e.unwrap().path();
+            let (whole, _) = read(&path, false).unwrap();
+            let mut streamed = Vec::new();
+            for_each_pass(&path, false, |p, _| {
+                streamed.push(p);
+                Ok(())
+            })
+            .unwrap();
+            assert_eq!(streamed, whole.passes, "{}", path.display());
         }
     }
 

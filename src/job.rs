@@ -50,6 +50,36 @@ pub fn extract_file(
     }
 }
 
+/// A CRD LABELS.csv row: epoch, range, station flag, our label, line.
+pub type CrdRow = (f64, f64, u8, u32, u32);
+
+/// The rows of a CRD pass with its labels.
+pub fn crd_rows<'a>(
+    pass: &'a crd::CrdPass,
+    labels: &'a [u32],
+) -> impl Iterator<Item = CrdRow> + 'a {
+    (0..pass.t.len()).map(move |i| {
+        (
+            pass.t[i],
+            pass.range[i],
+            pass.flag[i],
+            labels[i],
+            pass.line[i],
+        )
+    })
+}
+
+/// LABELS.csv for CRD input: `t,range,station_flag,line,target`, one row per range record.
+pub fn write_crd_rows(path: &Path, rows: &[CrdRow]) -> Result<()> {
+    write_atomically(path, |w| {
+        writeln!(w, "t,range,station_flag,line,target")?;
+        for (t, r, f, l, line) in rows {
+            writeln!(w, "{t:.9},{r:.6},{f},{line},{l}")?;
+        }
+        Ok(())
+    })
+}
+
 fn extract_crd(
     input: &Path,
     out: &Outputs,
@@ -76,28 +106,14 @@ fn extract_crd(
             .targets
             .extend(Trajectories::from_tracks(&ex.tracks, next_id).targets);
         next_id += ex.tracks.len() as u32;
-        for i in 0..pass.t.len() {
-            rows.push((
-                pass.t[i],
-                pass.range[i],
-                pass.flag[i],
-                ex.labels[i],
-                pass.line[i],
-            ));
-        }
+        rows.extend(crd_rows(pass, &ex.labels));
         passes.push((
             format!("{} {} {}", pass.station, pass.target, pass.start),
             pass.t.len(),
             ex,
         ));
     }
-    write_atomically(&out.labels, |w| {
-        writeln!(w, "t,range,station_flag,line,target")?;
-        for (t, r, f, l, line) in &rows {
-            writeln!(w, "{t:.9},{r:.6},{f},{line},{l}")?;
-        }
-        Ok(())
-    })?;
+    write_crd_rows(&out.labels, &rows)?;
     if let Some(p) = &out.trajectories {
         trajectories.write(p)?;
     }

@@ -7,6 +7,7 @@
 //! the CPU or the GPU) share the pass preparation and the growth and fit of [`extract`].
 
 pub mod backend;
+pub mod batch;
 pub mod compare;
 pub mod crd;
 pub mod error;

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 
 use vbspc::backend::{self, Choice};
+use vbspc::batch::{batch, summary_table};
 use vbspc::compare::{compare, Setup};
 use vbspc::error::{Error, Result};
 use vbspc::extract::Config;
@@ -68,6 +69,10 @@ enum Command {
         /// Override the scenario's duration (s).
         #[arg(long)]
         duration: Option<f64>,
+        /// Passes to simulate (seeds on from the scenario's, one after another in the day);
+        /// more than one needs a CRD output (.frd), whose filter flags are then the truth.
+        #[arg(long, default_value_t = 1)]
+        passes: u32,
         #[arg(long, short)]
         output: Option<PathBuf>,
         /// truth.json: the scenario with its true polynomials.
@@ -89,6 +94,19 @@ enum Command {
         /// TRAJ.json from `extract`.
         #[arg(long)]
         trajectories: Option<PathBuf>,
+    },
+    /// Every pass of every file (CRD or photon CSV) into a folder, streamed and resumable.
+    Batch {
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// The output folder: NAME.PASS.labels.csv, .traj.json, .summary.json, and summary.csv.
+        #[arg(long)]
+        out: PathBuf,
+        /// Count malformed CRD records as warnings instead of failing.
+        #[arg(long)]
+        lenient: bool,
+        #[command(flatten)]
+        run: RunArgs,
     },
     /// List the GPU adapters wgpu can see.
     Devices,
@@ -302,6 +320,35 @@ fn scenario(
     Ok(sc)
 }
 
+/// Simulated passes one after another in one CRD file, one pass in memory at a time.
+fn simulate_crd(sc: &Scenario, passes: u32, output: &Path) -> Result<()> {
+    let step = sc.duration + 60.0;
+    if sc.t_start + step * passes as f64 > 86_400.0 {
+        return Err(Error::new(format!(
+            "{passes} passes of {} s do not fit in one day; use fewer or shorter passes",
+            sc.duration
+        )));
+    }
+    let mut photons = 0;
+    write_atomically(output, |w| {
+        vbspc::crd::write_header(w)?;
+        for k in 0..passes {
+            let pass = Scenario {
+                seed: sc.seed + k as u64,
+                t_start: sc.t_start + step * k as f64,
+                ..sc.clone()
+            };
+            let sim = simulate(&pass);
+            let signal: Vec<bool> = sim.truth.iter().map(|&k| k != 0).collect();
+            vbspc::crd::write_pass(w, pass.t_start, &sim.photons.t, &sim.photons.range, &signal)?;
+            photons += sim.photons.len();
+        }
+        vbspc::crd::write_footer(w)
+    })?;
+    eprintln!("{passes} pass(es), {photons} photons written as CRD (flags: 2 = signal, 1 = noise)");
+    Ok(())
+}
+
 fn write_simulation(sim: &Simulation, path: &Path) -> Result<()> {
     let p = &sim.photons;
     table::write_columns(
@@ -404,6 +451,7 @@ fn run(cli: Cli) -> Result<()> {
             scenario: file,
             seed,
             duration,
+            passes,
             output,
             truth,
             list,
@@ -414,6 +462,14 @@ fn run(cli: Cli) -> Result<()> {
             }
             let sc = scenario(&preset, file.as_deref(), seed, duration)?;
             let output = output.ok_or_else(|| Error::new("simulate needs --output PHOTONS.csv"))?;
+            if vbspc::crd::is_crd_path(&output) {
+                return simulate_crd(&sc, passes, &output);
+            }
+            if passes != 1 {
+                return Err(Error::new(
+                    "--passes needs a CRD output (--output NIGHT.frd)",
+                ));
+            }
             let sim = simulate(&sc);
             write_simulation(&sim, &output)?;
             if let Some(p) = truth {
@@ -476,6 +532,32 @@ fn run(cli: Cli) -> Result<()> {
                 println!(
                     "{} ({:?}, {:?}, driver {} {})",
                     a.name, a.device_type, a.backend, a.driver, a.driver_info
+                );
+            }
+            Ok(())
+        }
+        Command::Batch {
+            inputs,
+            out,
+            lenient,
+            run,
+        } => {
+            let cfg = run.config()?;
+            let tools = run.tools(None)?;
+            let method = tools.method();
+            let r = batch(&inputs, &out, &cfg, &method, lenient)?;
+            print!("{}", summary_table(&r.rows));
+            eprintln!(
+                "{} pass(es), {} resumed from earlier runs, {}; summary in {}",
+                r.rows.len(),
+                r.resumed,
+                method.describe(),
+                out.join("summary.csv").display()
+            );
+            if r.warnings > 0 {
+                eprintln!(
+                    "warning: {} malformed record(s) skipped (--lenient)",
+                    r.warnings
                 );
             }
             Ok(())

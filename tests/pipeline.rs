@@ -466,3 +466,62 @@ fn crd_input_is_labelled_record_by_record() {
     );
     assert_eq!(a.len(), b.len(), "only flag bytes may change");
 }
+
+#[test]
+fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
+    let d = scratch("batch");
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/crd");
+    let mut inputs: Vec<PathBuf> = std::fs::read_dir(&data)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    inputs.sort();
+    let run = || {
+        let mut args = vec!["batch".to_string(), "--out".into(), d.display().to_string()];
+        args.extend(inputs.iter().map(|p| p.display().to_string()));
+        args.extend(["--backend".into(), "cpu".into()]);
+        let o = bin().args(&args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    run();
+    let summary = std::fs::read_to_string(d.join("summary.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = summary
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    // Agreement with the station's flags (issue target: >= 0.95 on every pass with >= 50
+    // station-signal records). Passes at the target must stay there; the others are held at
+    // today's level so a regression fails (see the README for the open cases).
+    let floors = [
+        ("7080_STELLA_crd_071220_2128_0.frd", 1, 0.60),
+        ("7080_etalon2_crd_20080506_10_00.frd", 1, 0.95),
+        ("7080_lageos1_crd_20071202_16_00.frd", 1, 0.95),
+        ("beaconc_20070511.frd", 1, 0.82),
+        ("beaconc_20070511.frd", 2, 0.25),
+        ("beaconc_20070511.frd", 3, 0.82),
+    ];
+    assert_eq!(rows.len(), floors.len(), "{summary}");
+    for (row, (file, pass, floor)) in rows.iter().zip(floors) {
+        assert_eq!((row[0], row[1]), (file, pass.to_string().as_str()));
+        let f1: f64 = row[9].parse().unwrap();
+        assert!(f1 >= floor, "{file} pass {pass}: agreement {f1} < {floor}");
+    }
+    let labels = d.join("beaconc_20070511.frd.002.labels.csv");
+    let first = std::fs::read(&labels).unwrap();
+    assert!(first.starts_with(b"t,range,station_flag,line,target\n"));
+    // A rerun skips every complete pass; one whose summary is gone (a run killed before it
+    // finished that pass) is redone, to the same bytes.
+    assert!(run().contains("6 resumed"));
+    std::fs::remove_file(d.join("beaconc_20070511.frd.002.summary.json")).unwrap();
+    assert!(run().contains("5 resumed"));
+    assert_eq!(std::fs::read(&labels).unwrap(), first);
+    assert_eq!(
+        std::fs::read_to_string(d.join("summary.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        7
+    );
+}
