@@ -7,6 +7,7 @@ use clap::{Args, Parser, Subcommand};
 
 use vbspc::backend::{self, Choice};
 use vbspc::batch::{batch, summary_table};
+use vbspc::bench;
 use vbspc::compare::{compare, Setup};
 use vbspc::error::{Error, Result};
 use vbspc::extract::Config;
@@ -107,6 +108,25 @@ enum Command {
         lenient: bool,
         #[command(flatten)]
         run: RunArgs,
+    },
+    /// Times every method and backend on the same inputs (ratios from one run), and VBSPC's
+    /// cost against the pairs it votes over duration, window and noise rate.
+    Bench {
+        /// Runs per measurement (the median is kept).
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// Write bench_methods.csv, bench_scaling.csv and bench_scaling.svg here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Skip the scaling sweep (about a minute on two cores).
+        #[arg(long)]
+        no_scaling: bool,
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Choice,
+        #[arg(long)]
+        adapter: Option<String>,
+        #[arg(long, default_value_t = 64.0)]
+        hough_memory: f64,
     },
     /// List the GPU adapters wgpu can see.
     Devices,
@@ -269,6 +289,22 @@ impl Tools {
             (_, _, Some(p)) => Method::Oc(p),
             _ => unreachable!("RunArgs::tools sets one"),
         }
+    }
+}
+
+/// The GPU for the rows that need one: none for `cpu`, required for `gpu`, and for `auto` the
+/// adapter if there is one (else a notice ending in `without`).
+fn open_gpu(choice: Choice, adapter: Option<&str>, without: &str) -> Result<Option<Gpu>> {
+    match choice {
+        Choice::Cpu => Ok(None),
+        Choice::Gpu => Gpu::new(adapter).map(Some),
+        Choice::Auto => match Gpu::new(adapter) {
+            Ok(g) => Ok(Some(g)),
+            Err(e) => {
+                eprintln!("notice: {e}; {without}");
+                Ok(None)
+            }
+        },
     }
 }
 
@@ -562,6 +598,38 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Bench {
+            runs,
+            out,
+            no_scaling,
+            backend,
+            adapter,
+            hough_memory,
+        } => {
+            let gpu = open_gpu(backend, adapter.as_deref(), "timing the CPU backends only")?;
+            let memory = mib(hough_memory, "hough-memory")?;
+            let rows = bench::methods(runs, gpu.as_ref(), memory)?;
+            print!("{}", bench::methods_table(&rows));
+            let points = if no_scaling {
+                Vec::new()
+            } else {
+                let p = bench::scaling(runs)?;
+                print!("{}", bench::scaling_csv(&p));
+                p
+            };
+            if let Some(dir) = out {
+                std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+                let write = |name: &str, text: String| {
+                    write_atomically(&dir.join(name), |w| w.write_all(text.as_bytes()))
+                };
+                write("bench_methods.csv", bench::methods_csv(&rows))?;
+                if !points.is_empty() {
+                    write("bench_scaling.csv", bench::scaling_csv(&points))?;
+                    write("bench_scaling.svg", bench::scaling_svg(&points))?;
+                }
+            }
+            Ok(())
+        }
         Command::Compare {
             preset,
             scenario: file,
@@ -580,17 +648,11 @@ fn run(cli: Cli) -> Result<()> {
             if !prediction_bias.is_finite() {
                 return Err(Error::new("--prediction-bias must be a number of seconds"));
             }
-            let gpu = match backend {
-                Choice::Cpu => None,
-                Choice::Gpu => Some(Gpu::new(adapter.as_deref())?),
-                Choice::Auto => match Gpu::new(adapter.as_deref()) {
-                    Ok(g) => Some(g),
-                    Err(e) => {
-                        eprintln!("notice: {e}; comparing the CPU backends only");
-                        None
-                    }
-                },
-            };
+            let gpu = open_gpu(
+                backend,
+                adapter.as_deref(),
+                "comparing the CPU backends only",
+            )?;
             let setup = Setup {
                 runs,
                 bias: prediction_bias,

@@ -1,0 +1,79 @@
+//! Whole-extract cost per method and backend over input size (photons/s), on 1 kHz scenes whose
+//! noise rate sets the size: `cargo bench --bench extract`. The GPU rows appear when an adapter
+//! exists. Hough stops at 10^4 photons (at 10^5 one extract takes half a minute here), and no
+//! row goes past 10^5: a single criterion sample at 10^6 photons takes minutes on two cores
+//! (see docs/performance.md for the larger runs, timed once).
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+
+use vbspc::extract::Config;
+use vbspc::gpu::{Gpu, GpuVote};
+use vbspc::hough::{CpuHough, GpuHough};
+use vbspc::method::Method;
+use vbspc::oc::Prediction;
+use vbspc::sim::{simulate, Scenario};
+use vbspc::vote::CpuVote;
+
+/// A 10 s, 1 kHz pass with about `n` photons.
+fn scene(n: usize) -> (Scenario, vbspc::sim::Simulation) {
+    let sc = Scenario {
+        seed: 31,
+        rep_rate: 1000.0,
+        duration: 10.0,
+        ps: 0.05,
+        snr_db: None,
+        lam: Some((n as f64 / 10_000.0 - 0.05).max(0.01)),
+        jitter: 0.01,
+        targets: vec![vec![15.0, 0.3, -0.002]],
+        ..Scenario::default()
+    };
+    let sim = simulate(&sc);
+    (sc, sim)
+}
+
+fn bench(c: &mut Criterion) {
+    let gpu = Gpu::new(None).ok();
+    let gpus = gpu.map(|g| (GpuVote::on(g.clone()).unwrap(), GpuHough::on(g).unwrap()));
+    let cfg = Config::default();
+    let mut g = c.benchmark_group("extract");
+    g.sample_size(10);
+    for n in [1_000usize, 10_000, 100_000] {
+        let (sc, sim) = scene(n);
+        let prediction = Prediction::sampled(0.0, sc.duration, |t| sc.prediction(t).unwrap());
+        g.throughput(Throughput::Elements(sim.photons.len() as u64));
+        let mut methods = vec![
+            ("vbspc cpu", Method::Vbspc(&CpuVote)),
+            ("oc cpu", Method::Oc(&prediction)),
+        ];
+        if n <= 10_000 {
+            methods.push((
+                "hough cpu",
+                Method::Hough {
+                    memory: 64 << 20,
+                    backend: &CpuHough,
+                },
+            ));
+        }
+        if let Some((v, h)) = &gpus {
+            methods.push(("vbspc gpu", Method::Vbspc(v)));
+            if n <= 10_000 {
+                methods.push((
+                    "hough gpu",
+                    Method::Hough {
+                        memory: 64 << 20,
+                        backend: h,
+                    },
+                ));
+            }
+        }
+        for (name, m) in &methods {
+            g.bench_with_input(BenchmarkId::new(*name, n), &sim.photons, |b, p| {
+                b.iter(|| m.run(p, &cfg).unwrap())
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

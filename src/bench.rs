@@ -1,0 +1,267 @@
+//! `vbspc bench`: identical simulated inputs through every method and backend, timed in one
+//! run so that the ratios compare like with like on a noisy machine; and a sweep of VBSPC's
+//! cost over duration, window and noise rate against the photon pairs it votes.
+
+use std::time::Instant;
+
+use crate::error::Result;
+use crate::extract::{extract, Config};
+use crate::gpu::{Gpu, GpuVote};
+use crate::hough::{CpuHough, GpuHough, HoughBackend};
+use crate::method::Method;
+use crate::oc::Prediction;
+use crate::score::classify;
+use crate::sim::{simulate, Scenario};
+use crate::vote::{CpuVote, VoteBackend};
+
+/// One method on one scene: the median over the runs.
+#[derive(Clone, Debug)]
+pub struct MethodTime {
+    pub scene: String,
+    pub photons: usize,
+    pub method: String,
+    pub ms: f64,
+    /// `ms` over VBSPC on the CPU for the same scene.
+    pub ratio: f64,
+    pub f1: f64,
+}
+
+/// One point of the scaling sweep: VBSPC with a fixed window.
+#[derive(Clone, Debug)]
+pub struct ScalePoint {
+    pub duration: f64,
+    pub window: f64,
+    pub noise: f64,
+    pub photons: usize,
+    pub pairs: u64,
+    pub ms: f64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Every method on the scenes `table1`, `headline` and `leo` (2 000 to 20 000 photons).
+pub fn methods(runs: usize, gpu: Option<&Gpu>, memory: u64) -> Result<Vec<MethodTime>> {
+    let gpus = match gpu {
+        Some(g) => Some((GpuVote::on(g.clone())?, GpuHough::on(g.clone())?)),
+        None => None,
+    };
+    let cfg = Config::default();
+    let mut out = Vec::new();
+    for scene in ["table1", "headline", "leo"] {
+        let sc = Scenario::preset(scene).expect("a preset");
+        let sim = simulate(&sc);
+        let (t0, t1) = (sc.t_start, sc.t_start + sc.duration);
+        let prediction = Prediction::sampled(t0, t1, |t| sc.prediction(t).unwrap_or(0.0));
+        let mut list: Vec<(String, Method)> = vec![
+            ("VBSPC (cpu)".into(), Method::Vbspc(&CpuVote)),
+            ("O-C (cpu)".into(), Method::Oc(&prediction)),
+            (
+                "Hough (cpu)".into(),
+                Method::Hough {
+                    memory,
+                    backend: &CpuHough,
+                },
+            ),
+        ];
+        if let Some((v, h)) = &gpus {
+            list.push(("VBSPC (gpu)".into(), Method::Vbspc(v as &dyn VoteBackend)));
+            list.push((
+                "Hough (gpu)".into(),
+                Method::Hough {
+                    memory,
+                    backend: h as &dyn HoughBackend,
+                },
+            ));
+        }
+        let mut base = None;
+        for (name, method) in &list {
+            let mut times = Vec::new();
+            let mut f1 = 0.0;
+            for _ in 0..runs.max(1) {
+                let clock = Instant::now();
+                let ex = method.run(&sim.photons, &cfg)?;
+                times.push(clock.elapsed().as_secs_f64() * 1e3);
+                f1 = classify(&sim.truth, &ex.labels).f1;
+            }
+            let ms = median(times);
+            let b = *base.get_or_insert(ms);
+            out.push(MethodTime {
+                scene: scene.into(),
+                photons: sim.photons.len(),
+                method: name.clone(),
+                ms,
+                ratio: ms / b,
+                f1,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// VBSPC (CPU) with a fixed window over 1 kHz scenes: duration, window and noise rate varied.
+pub fn scaling(runs: usize) -> Result<Vec<ScalePoint>> {
+    let mut points = Vec::new();
+    let grid = [
+        (5.0, 0.05, 2.0),
+        (20.0, 0.05, 2.0),
+        (80.0, 0.05, 2.0),
+        (5.0, 0.2, 2.0),
+        (20.0, 0.2, 2.0),
+        (80.0, 0.2, 2.0),
+        (20.0, 0.2, 0.5),
+        (20.0, 0.2, 8.0),
+        (20.0, 0.8, 2.0),
+    ];
+    for (duration, window, noise) in grid {
+        let sc = Scenario {
+            seed: 21,
+            rep_rate: 1000.0,
+            duration,
+            ps: 0.02,
+            snr_db: None,
+            lam: Some(noise),
+            jitter: 0.01,
+            targets: vec![vec![15.0, 0.2, 0.001]],
+            ..Scenario::default()
+        };
+        let sim = simulate(&sc);
+        let cfg = Config {
+            window: Some(window),
+            ..Config::default()
+        };
+        let mut times = Vec::new();
+        let mut pairs = 0;
+        for _ in 0..runs.max(1) {
+            let clock = Instant::now();
+            let ex = extract(&sim.photons, &cfg, &CpuVote)?;
+            times.push(clock.elapsed().as_secs_f64() * 1e3);
+            pairs = ex.pairs;
+        }
+        points.push(ScalePoint {
+            duration,
+            window,
+            noise,
+            photons: sim.photons.len(),
+            pairs,
+            ms: median(times),
+        });
+    }
+    Ok(points)
+}
+
+pub fn methods_csv(rows: &[MethodTime]) -> String {
+    let mut s = String::from("scene,photons,method,ms,ratio_to_vbspc_cpu,f1\n");
+    for r in rows {
+        s += &format!(
+            "{},{},{},{:.3},{:.3},{:.4}\n",
+            r.scene, r.photons, r.method, r.ms, r.ratio, r.f1
+        );
+    }
+    s
+}
+
+pub fn methods_table(rows: &[MethodTime]) -> String {
+    let mut s = format!(
+        "{:<9} {:>8} {:<12} {:>10} {:>8} {:>6}\n",
+        "scene", "photons", "method", "ms", "x vbspc", "F1"
+    );
+    for r in rows {
+        s += &format!(
+            "{:<9} {:>8} {:<12} {:>10.1} {:>8.2} {:>6.3}\n",
+            r.scene, r.photons, r.method, r.ms, r.ratio, r.f1
+        );
+    }
+    s
+}
+
+pub fn scaling_csv(points: &[ScalePoint]) -> String {
+    let mut s = String::from("duration_s,window_s,noise_per_pulse,photons,pairs,ms,mpairs_per_s\n");
+    for p in points {
+        s += &format!(
+            "{},{},{},{},{},{:.3},{:.2}\n",
+            p.duration,
+            p.window,
+            p.noise,
+            p.photons,
+            p.pairs,
+            p.ms,
+            p.pairs as f64 / p.ms / 1e3
+        );
+    }
+    s
+}
+
+/// Time against pairs on log-log axes, with the line of the median throughput: points on the
+/// line mean the cost is the pairs and nothing else.
+pub fn scaling_svg(points: &[ScalePoint]) -> String {
+    let (w, h, m) = (640.0, 420.0, 60.0);
+    let lx: Vec<f64> = points
+        .iter()
+        .map(|p| (p.pairs.max(1) as f64).log10())
+        .collect();
+    let ly: Vec<f64> = points.iter().map(|p| p.ms.max(1e-3).log10()).collect();
+    let range = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::MAX, f64::min).floor();
+        let hi = v.iter().copied().fold(f64::MIN, f64::max).ceil();
+        (lo, hi.max(lo + 1.0))
+    };
+    let ((x0, x1), (y0, y1)) = (range(&lx), range(&ly));
+    let px = |x: f64| m + (x - x0) / (x1 - x0) * (w - 2.0 * m);
+    let py = |y: f64| h - m - (y - y0) / (y1 - y0) * (h - 2.0 * m);
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n"
+    );
+    s += &format!(
+        "<path d=\"M{m} {m} V{} H{}\" stroke=\"black\" fill=\"none\"/>\n",
+        h - m,
+        w - m
+    );
+    for d in x0 as i32..=x1 as i32 {
+        s += &format!(
+            "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">1e{d}</text>\n",
+            px(d as f64),
+            h - m + 18.0
+        );
+    }
+    for d in y0 as i32..=y1 as i32 {
+        s += &format!(
+            "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">1e{d}</text>\n",
+            m - 6.0,
+            py(d as f64) + 4.0
+        );
+    }
+    s += &format!(
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">photon pairs voted</text>\n",
+        w / 2.0,
+        h - 16.0
+    );
+    s += &format!(
+        "<text x=\"16\" y=\"{}\" transform=\"rotate(-90 16 {})\" text-anchor=\"middle\">extract time (ms)</text>\n",
+        h / 2.0,
+        h / 2.0
+    );
+    // Median ms per pair: the line time = pairs * that.
+    let per = median(lx.iter().zip(&ly).map(|(x, y)| y - x).collect());
+    s += &format!(
+        "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"grey\" stroke-dasharray=\"4 4\"/>\n",
+        px(x0),
+        py(x0 + per),
+        px(x1),
+        py(x1 + per)
+    );
+    for (p, (x, y)) in points.iter().zip(lx.iter().zip(&ly)) {
+        s += &format!(
+            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"steelblue\"><title>{} s, T {} s, {} noise/pulse: {} photons</title></circle>\n",
+            px(*x),
+            py(*y),
+            p.duration,
+            p.window,
+            p.noise,
+            p.photons
+        );
+    }
+    s + "</svg>\n"
+}
