@@ -265,3 +265,35 @@ pub fn scaling_svg(points: &[ScalePoint]) -> String {
     }
     s + "</svg>\n"
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_scaling_plot_has_a_point_per_measurement_inside_the_axes() {
+        let points: Vec<ScalePoint> = [(3e6, 96.0), (5e7, 1100.0), (2e8, 1150.0)]
+            .iter()
+            .map(|&(pairs, ms)| ScalePoint {
+                duration: 20.0,
+                window: 0.2,
+                noise: 2.0,
+                photons: 1000,
+                pairs: pairs as u64,
+                ms,
+            })
+            .collect();
+        let svg = scaling_svg(&points);
+        assert!(svg.starts_with("<svg") && svg.ends_with("</svg>\n"));
+        let cx: Vec<f64> = svg
+            .match_indices("<circle cx=\"")
+            .map(|(i, m)| {
+                let rest = &svg[i + m.len()..];
+                rest[..rest.find('"').unwrap()].parse().unwrap()
+            })
+            .collect();
+        assert_eq!(cx.len(), 3);
+        assert!(cx.iter().all(|&x| (60.0..=580.0).contains(&x)), "{cx:?}");
+        assert_eq!(scaling_csv(&points).lines().count(), 4);
+    }
+}
