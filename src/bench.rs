@@ -101,10 +101,16 @@ pub fn methods(runs: usize, gpu: Option<&Gpu>, memory: u64) -> Result<Vec<Method
     Ok(out)
 }
 
-/// VBSPC (CPU) with a fixed window over 1 kHz scenes: duration, window and noise rate varied.
+/// VBSPC (CPU) with a fixed window over 1 kHz scenes: duration, window and noise rate varied,
+/// then a size series from 10^3 to 10^7 photons at fixed rates (duration 1 s to 10^4 s).
 pub fn scaling(runs: usize) -> Result<Vec<ScalePoint>> {
     let mut points = Vec::new();
     let grid = [
+        (1.0, 0.05, 1.0),
+        (10.0, 0.05, 1.0),
+        (100.0, 0.05, 1.0),
+        (1000.0, 0.05, 1.0),
+        (10000.0, 0.05, 1.0),
         (5.0, 0.05, 2.0),
         (20.0, 0.05, 2.0),
         (80.0, 0.05, 2.0),
@@ -134,6 +140,12 @@ pub fn scaling(runs: usize) -> Result<Vec<ScalePoint>> {
         };
         let mut times = Vec::new();
         let mut pairs = 0;
+        // The largest inputs once: their run time dwarfs the machine's noise.
+        let runs = if sim.photons.len() > 1_000_000 {
+            1
+        } else {
+            runs
+        };
         for _ in 0..runs.max(1) {
             let clock = Instant::now();
             let ex = extract(&sim.photons, &cfg, &CpuVote)?;

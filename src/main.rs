@@ -118,7 +118,8 @@ enum Command {
         /// Write bench_methods.csv, bench_scaling.csv and bench_scaling.svg here.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Skip the scaling sweep (about a minute on two cores).
+        /// Skip the scaling sweep (a few minutes on two cores; its largest input, 10^7
+        /// photons, takes about 1.5 GB).
         #[arg(long)]
         no_scaling: bool,
         #[arg(long, value_enum, default_value = "auto")]
