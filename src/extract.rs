@@ -104,14 +104,6 @@ pub(crate) struct Pass {
 impl Pass {
     fn new(photons: &Photons) -> Result<Pass> {
         let n = photons.len();
-        for i in 0..n {
-            if !photons.t[i].is_finite() || !photons.range[i].is_finite() {
-                return Err(Error::new(format!(
-                    "photon {} has a non-finite epoch or range",
-                    i + 1
-                )));
-            }
-        }
         let mut idx: Vec<u32> = (0..n as u32).collect();
         idx.sort_by(|&a, &b| {
             let (a, b) = (a as usize, b as usize);
@@ -277,7 +269,7 @@ fn quantise(pass: &Pass, w: f64, cfg: &Config) -> Result<(Vec<i32>, Vec<i32>, Vo
     let span = (pass.t[pass.len() - 1] - pass.t[0]) / q_t;
     if span > i32::MAX as f64 / 2.0 {
         return Err(Error::new(format!(
-            "a pass of {:.0} s is too long for a {w} s search window; split the input into passes",
+            "a pass of {:.0} s is too long for a {w:.3} s search window; split the input into passes",
             pass.t[pass.len() - 1] - pass.t[0]
         )));
     }
@@ -638,9 +630,21 @@ fn labels(pass: &Pass, found: &[(Vec<usize>, Track)], n: usize) -> Vec<u32> {
     labels
 }
 
-/// Too few photons for any track: everything is noise.
-fn too_few(photons: &Photons, cfg: &Config) -> bool {
-    photons.len() < 2 * (cfg.max_degree + 2)
+/// The pass, or `None` when it has too few photons for any track (everything is noise). A
+/// non-finite value is an error whatever the size.
+fn prepare(photons: &Photons, cfg: &Config) -> Result<Option<Pass>> {
+    for i in 0..photons.len() {
+        if !photons.t[i].is_finite() || !photons.range[i].is_finite() {
+            return Err(Error::new(format!(
+                "photon {} has a non-finite epoch or range",
+                i + 1
+            )));
+        }
+    }
+    if photons.len() < 2 * (cfg.max_degree + 2) {
+        return Ok(None);
+    }
+    Pass::new(photons).map(Some)
 }
 
 /// Another method's seeds (`oc`, `hough`) through the same growth, fit, test and labels as
@@ -651,14 +655,13 @@ pub(crate) fn extract_seeded(
     cfg: &Config,
     seeder: impl FnOnce(&Pass, f64) -> Result<Vec<Vec<usize>>>,
 ) -> Result<Extraction> {
-    if too_few(photons, cfg) {
+    let clock = Instant::now();
+    let Some(pass) = prepare(photons, cfg)? else {
         return Ok(Extraction {
             labels: vec![0; photons.len()],
             ..Default::default()
         });
-    }
-    let clock = Instant::now();
-    let pass = Pass::new(photons)?;
+    };
     let duration = pass.t[pass.len() - 1] - pass.t[0];
     let w = cfg
         .window
@@ -684,13 +687,12 @@ pub(crate) fn extract_seeded(
 pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Result<Extraction> {
     let mut timings = Vec::new();
     let clock = Instant::now();
-    if too_few(photons, cfg) {
+    let Some(pass) = prepare(photons, cfg)? else {
         return Ok(Extraction {
             labels: vec![0; photons.len()],
             ..Default::default()
         });
-    }
-    let pass = Pass::new(photons)?;
+    };
     timings.push(("prepare", clock.elapsed().as_secs_f64()));
     let duration = pass.t[pass.len() - 1] - pass.t[0];
     let mut w = cfg

@@ -8,6 +8,7 @@ use vbspc::extract::{extract, Config};
 use vbspc::gpu::GpuVote;
 use vbspc::hough::{extract_hough, CpuHough, GpuHough, HoughBackend, HoughParams};
 use vbspc::oc::{extract_oc, Prediction};
+use vbspc::photons::Photons;
 use vbspc::score::classify;
 use vbspc::sim::{simulate, Scenario};
 use vbspc::vote::{anchor_histograms, CpuVote, VoteBackend, VoteInput, VoteParams};
@@ -524,4 +525,192 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
             .count(),
         7
     );
+}
+
+/// The stated behaviour for each odd input (docs/reliability.md): a result or a clear error.
+#[test]
+fn hostile_inputs_give_a_result_or_a_clear_error() {
+    let cfg = Config::default();
+    let run = |t: Vec<f64>, range: Vec<f64>| extract(&Photons { t, range }, &cfg, &CpuVote);
+    let mut next = lcg(7);
+    let mut uniform = |n: usize, lo: f64, w: f64| -> Vec<f64> {
+        (0..n)
+            .map(|_| lo + w * next(1 << 20) as f64 / (1 << 20) as f64)
+            .collect()
+    };
+    // Every photon in one pulse (here 200 000): no pair of pulses, no target.
+    let ex = run(vec![5.0; 200_000], uniform(200_000, 0.0, 30.0)).unwrap();
+    assert!(ex.tracks.is_empty() && ex.labels.iter().all(|&l| l == 0));
+    // Duplicate photons (same epoch and range), zero and negative ranges: accepted as numbers.
+    let t: Vec<f64> = (0..3000).map(|i| (i / 3) as f64 * 0.02).collect();
+    let ex = run(t.clone(), uniform(3000, -30.0, 30.0)).unwrap();
+    assert_eq!(ex.labels.len(), 3000);
+    let dup: Vec<f64> = t
+        .iter()
+        .map(|&x| if x < 10.0 { 0.0 } else { 1.5 })
+        .collect();
+    assert!(run(t.clone(), dup).is_ok());
+    // A gate of zero width: every photon at one range, nothing to tell signal from noise by.
+    let ex = run(t.clone(), vec![12.5; 3000]).unwrap();
+    assert!(ex.tracks.is_empty());
+    // Two detections 10^7 pulses apart: a clear error, not an overflow.
+    let (mut tg, mut rg) = (
+        (0..2000).map(|i| i as f64 * 0.02).collect::<Vec<_>>(),
+        uniform(2000, 0.0, 30.0),
+    );
+    tg.push(2e5);
+    rg.push(10.0);
+    let e = run(tg, rg).unwrap_err().to_string();
+    assert!(
+        e.contains("too long") && e.contains("split the input"),
+        "{e}"
+    );
+    // A non-finite epoch: an error naming the photon.
+    let e = run(vec![0.0, f64::NAN, 1.0], vec![1.0; 3])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("photon 2"), "{e}");
+}
+
+#[test]
+fn a_killed_writer_leaves_the_old_file_or_the_complete_new_one() {
+    let d = scratch("kill");
+    let out = d.join("night.csv");
+    std::fs::write(&out, "old\n").unwrap();
+    let mut child = bin()
+        .args([
+            "simulate",
+            "--preset",
+            "night",
+            "--duration",
+            "600",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .spawn()
+        .unwrap();
+    // Kill it once its temporary file has grown: mid-write.
+    let started = std::time::Instant::now();
+    loop {
+        let growing = std::fs::read_dir(&d).unwrap().any(|e| {
+            let e = e.unwrap();
+            e.file_name().to_string_lossy().starts_with(".night.csv.")
+                && e.metadata().unwrap().len() > 1 << 20
+        });
+        if growing || started.elapsed().as_secs() > 60 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        "old\n",
+        "the old file was touched"
+    );
+    // Run to the end: the new file is complete (every pulse's photons, one header).
+    let o = bin()
+        .args([
+            "simulate",
+            "--preset",
+            "table1",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.starts_with("t,range,truth\n") && text.ends_with('\n'));
+}
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn short_table1(seed: u64) -> vbspc::sim::Simulation {
+        simulate(&Scenario {
+            seed,
+            duration: 6.0,
+            ..Scenario::preset("table1").unwrap()
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+        #[test]
+        fn labels_do_not_depend_on_row_order(seed in 0u64..1000, shuffle in any::<u64>()) {
+            let sim = short_table1(seed);
+            let n = sim.photons.len();
+            let mut next = lcg(shuffle);
+            let mut order: Vec<usize> = (0..n).collect();
+            for i in (1..n).rev() {
+                order.swap(i, next(i as u64 + 1) as usize);
+            }
+            let permuted = Photons {
+                t: order.iter().map(|&i| sim.photons.t[i]).collect(),
+                range: order.iter().map(|&i| sim.photons.range[i]).collect(),
+            };
+            let cfg = Config::default();
+            let a = extract(&sim.photons, &cfg, &CpuVote).unwrap().labels;
+            let b = extract(&permuted, &cfg, &CpuVote).unwrap().labels;
+            for (k, &i) in order.iter().enumerate() {
+                prop_assert_eq!(b[k], a[i]);
+            }
+        }
+
+        #[test]
+        fn gpu_votes_equal_cpu_votes_on_random_photon_sets(seed in any::<u64>(), n in 2usize..600) {
+            let Some(gpu) = gpu() else { return Ok(()) };
+            let (params, input) = random_input(seed, n);
+            prop_assert_eq!(gpu.vote(&params, &input).unwrap(), CpuVote.vote(&params, &input).unwrap());
+        }
+
+        #[test]
+        fn crd_flags_written_are_the_flags_read(flags in proptest::collection::vec(1u8..=2, 728)) {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/crd/7080_lageos1_crd_20071202_16_00.frd");
+            let text = std::fs::read_to_string(&path).unwrap();
+            let (before, _) = vbspc::crd::parse(&path, &text, false).unwrap();
+            let out = vbspc::crd::rewrite_flags(&path, &text, &flags).unwrap();
+            let (after, _) = vbspc::crd::parse(&path, &out, false).unwrap();
+            let p = &after.passes[0];
+            prop_assert_eq!(&p.flag, &flags);
+            prop_assert_eq!(&p.t, &before.passes[0].t);
+            prop_assert_eq!(&p.range, &before.passes[0].range);
+        }
+    }
+
+    proptest! {
+        // Parsing is cheap: many cases, as a stand-in for a fuzzer (see docs/reliability.md).
+        #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+        #[test]
+        fn parsers_never_panic_on_mutated_or_arbitrary_input(
+            junk in proptest::collection::vec(any::<u8>(), 0..300),
+            edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 0..12),
+        ) {
+            let crd = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/crd/beaconc_20070511.frd");
+            let mut real = std::fs::read(&crd).unwrap()[..3000].to_vec();
+            for (at, b) in &edits {
+                let n = real.len();
+                real[at % n] = *b;
+            }
+            let csv = b"t,range,truth\n0.02,12.5,0\n0.04,13.25,1\n".to_vec();
+            let d = scratch("parsers");
+            for bytes in [&junk, &real, &[csv, junk.clone()].concat()] {
+                let text = String::from_utf8_lossy(bytes);
+                for lenient in [false, true] {
+                    let _ = vbspc::crd::parse(&crd, &text, lenient);
+                }
+                let _ = Scenario::from_toml(Path::new("fuzz.toml"), &text);
+                let file = d.join("in.csv");
+                std::fs::write(&file, bytes).unwrap();
+                let _ = vbspc::table::read_photons(&file);
+                let _ = vbspc::table::read_targets(&file, "truth");
+            }
+        }
+
+    }
 }
