@@ -613,6 +613,43 @@ fn adopt(
     added
 }
 
+/// Photons within the fixed significance band (two jitters) of a track's fit over its span:
+/// how well a trajectory explains the data, comparable between two candidates.
+fn in_band(pass: &Pass, track: &Track, cfg: &Config) -> usize {
+    let (a, b) = track.fit.span();
+    let lo = pass.t.partition_point(|&x| x < a);
+    let hi = pass.t.partition_point(|&x| x <= b);
+    (lo..hi)
+        .filter(|&i| (pass.r[i] - track.fit.eval(pass.t[i])).abs() <= 2.0 * cfg.jitter)
+        .count()
+}
+
+/// A track grown from a local seed can drift where its photons thin out; grown again from every
+/// photon near its whole fit, over the pass, it starts with its full extent in view, as a global
+/// seed would. "Near" is twice and four times the growth's own candidate window (six spreads),
+/// as the drift is unknown; the regrown track that explains the most photons replaces the first
+/// where it explains more. Says whether any track changed.
+fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) -> bool {
+    let mut changed = false;
+    for entry in found.iter_mut() {
+        let sigma = entry.1.sigma.max(cfg.jitter);
+        let mut best = in_band(pass, &entry.1, cfg);
+        for wide in [12.0 * sigma, 24.0 * sigma] {
+            let track = &entry.1;
+            let seed: Vec<usize> = (0..pass.len())
+                .filter(|&i| (pass.r[i] - track.fit.eval(pass.t[i])).abs() <= wide)
+                .collect();
+            if let Some(regrown) = grow(pass, &seed, w, cfg) {
+                let n = in_band(pass, &regrown.1, cfg);
+                if n > best {
+                    (best, *entry, changed) = (n, regrown, true);
+                }
+            }
+        }
+    }
+    changed
+}
+
 /// Labels in input order: a photon inside two tracks' bands goes to the one it fits best, in
 /// units of that track's spread.
 fn labels(pass: &Pass, found: &[(Vec<usize>, Track)], n: usize) -> Vec<u32> {
@@ -746,6 +783,14 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             break;
         }
         w = next;
+    }
+    if let Some(w) = window {
+        // Until no track changes (a safety cap: each round only ever gains photons).
+        for _ in 0..4 {
+            if !refine(&pass, &mut found, w, cfg) {
+                break;
+            }
+        }
     }
     Ok(Extraction {
         labels: labels(&pass, &found, photons.len()),
