@@ -650,6 +650,36 @@ fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) 
     changed
 }
 
+/// Two tracks where most photons of the weaker lie on the stronger's fit are one target found
+/// twice (after refinement both can follow it): the weaker goes. Crossing tracks share only
+/// the photons near the crossing and stay.
+fn drop_duplicates(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) {
+    let strength: Vec<usize> = found.iter().map(|(_, t)| in_band(pass, t, cfg)).collect();
+    let mut order: Vec<usize> = (0..found.len()).collect();
+    order.sort_by(|&a, &b| strength[b].cmp(&strength[a]).then(a.cmp(&b)));
+    let mut keep: Vec<usize> = Vec::new();
+    for &k in &order {
+        let members = &found[k].0;
+        let twice = keep.iter().any(|&j| {
+            let fit = &found[j].1.fit;
+            let on = members
+                .iter()
+                .filter(|&&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= 2.0 * cfg.jitter)
+                .count();
+            2 * on > members.len()
+        });
+        if !twice {
+            keep.push(k);
+        }
+    }
+    keep.sort_unstable();
+    let mut k = 0;
+    found.retain(|_| {
+        k += 1;
+        keep.binary_search(&(k - 1)).is_ok()
+    });
+}
+
 /// Labels in input order: a photon inside two tracks' bands goes to the one it fits best, in
 /// units of that track's spread.
 fn labels(pass: &Pass, found: &[(Vec<usize>, Track)], n: usize) -> Vec<u32> {
@@ -791,6 +821,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
                 break;
             }
         }
+        drop_duplicates(&pass, &mut found, cfg);
     }
     Ok(Extraction {
         labels: labels(&pass, &found, photons.len()),
