@@ -24,5 +24,6 @@ pub mod photons;
 pub mod score;
 pub mod sim;
 pub mod stats;
+pub mod study;
 pub mod table;
 pub mod vote;

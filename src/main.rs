@@ -19,6 +19,7 @@ use vbspc::oc::Prediction;
 use vbspc::output::{write_atomically, Trajectories};
 use vbspc::score::{classify, with_trajectories, Score};
 use vbspc::sim::{simulate, Scenario, Simulation};
+use vbspc::study;
 use vbspc::table;
 use vbspc::vote::VoteBackend;
 
@@ -128,6 +129,26 @@ enum Command {
         adapter: Option<String>,
         #[arg(long, default_value_t = 64.0)]
         hough_memory: f64,
+    },
+    /// A Monte Carlo sweep (SPEC.toml or a built-in: fig8a, fig8b) into a folder; resumable and
+    /// shardable (--shard i/N, e.g. a Slurm job array), merged by `vbspc merge`.
+    Study {
+        /// The spec file; or --builtin.
+        spec: Option<PathBuf>,
+        #[arg(long)]
+        builtin: Option<String>,
+        #[arg(long)]
+        out: PathBuf,
+        /// Run only the i-th of N deterministic slices of the runs.
+        #[arg(long, default_value = "0/1")]
+        shard: String,
+    },
+    /// Joins the folders of a sharded study into exactly what one unsharded run writes.
+    Merge {
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
     },
     /// List the GPU adapters wgpu can see.
     Devices,
@@ -597,6 +618,60 @@ fn run(cli: Cli) -> Result<()> {
                     r.warnings
                 );
             }
+            Ok(())
+        }
+        Command::Study {
+            spec,
+            builtin,
+            out,
+            shard,
+        } => {
+            let (text, path) = match (&spec, &builtin) {
+                (Some(p), None) => (
+                    std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?,
+                    p.clone(),
+                ),
+                (None, Some(name)) => {
+                    let text = study::BUILTIN
+                        .iter()
+                        .find(|(n, _)| n == name)
+                        .map(|(_, t)| t.to_string())
+                        .ok_or_else(|| {
+                            Error::new(format!(
+                                "no built-in study '{name}'; there are fig8a, fig8b"
+                            ))
+                        })?;
+                    (text, PathBuf::from(name))
+                }
+                _ => {
+                    return Err(Error::new(
+                        "study needs a SPEC.toml or --builtin NAME, not both",
+                    ))
+                }
+            };
+            let s = study::Spec::parse(&path, &text)?;
+            let shard = study::Shard::parse(&shard).map_err(Error::new)?;
+            let clock = std::time::Instant::now();
+            let done = study::run(&s, &text, &out, shard, true)?;
+            eprintln!(
+                "{} point(s) x {} run(s), shard {}/{}: {done} point part(s) run in {:.1} s, the rest already complete; {}",
+                s.points(),
+                s.runs,
+                shard.index,
+                shard.count,
+                clock.elapsed().as_secs_f64(),
+                out.join("summary.csv").display()
+            );
+            Ok(())
+        }
+        Command::Merge { dirs, out } => {
+            let s = study::merge(&dirs, &out)?;
+            eprintln!(
+                "merged {} folder(s) of a {}-point study into {}",
+                dirs.len(),
+                s.points(),
+                out.display()
+            );
             Ok(())
         }
         Command::Bench {

@@ -714,3 +714,71 @@ mod properties {
 
     }
 }
+
+#[test]
+fn a_sharded_study_merges_to_the_unsharded_bytes_and_resumes() {
+    let d = scratch("study");
+    let spec = write(
+        &d,
+        "spec.toml",
+        "seed = 3\nruns = 3\n[scene]\nduration = 6.0\n[[sweep]]\nparameter = \"window\"\nvalues = [0.2, 0.8]\n[[sweep]]\nparameter = \"ps\"\nvalues = [0.1, 0.2]\n",
+    );
+    let study = |out: &Path, shard: &str| {
+        let o = bin()
+            .args([
+                "study",
+                spec.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--shard",
+                shard,
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let whole = d.join("whole");
+    study(&whole, "0/1");
+    let shards: Vec<PathBuf> = (0..3).map(|i| d.join(format!("shard{i}"))).collect();
+    for (i, s) in shards.iter().enumerate() {
+        study(s, &format!("{i}/3"));
+    }
+    let merged = d.join("merged");
+    let mut args = vec!["merge".to_string()];
+    args.extend(shards.iter().map(|s| s.display().to_string()));
+    args.extend(["--out".into(), merged.display().to_string()]);
+    assert!(bin().args(&args).status().unwrap().success());
+    let read = |dir: &Path, name: &str| std::fs::read(dir.join(name)).unwrap();
+    for name in ["runs.csv", "summary.csv"] {
+        assert_eq!(
+            read(&whole, name),
+            read(&merged, name),
+            "{name} differs after merge"
+        );
+    }
+    let runs = String::from_utf8(read(&whole, "runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 1 + 4 * 3);
+    assert!(runs.starts_with("point,window,ps,run,seed,photons,recall,precision,accuracy,f1\n"));
+    // A part lost to a kill is run again, to the same bytes; complete ones are skipped.
+    let before = read(&whole, "runs.csv");
+    std::fs::remove_file(whole.join("parts/p0002-s0of1.csv")).unwrap();
+    assert!(study(&whole, "0/1").contains(": 1 point part(s) run"));
+    assert_eq!(read(&whole, "runs.csv"), before);
+    // Another study into the same folder is refused.
+    std::fs::write(
+        &spec,
+        "runs = 2\n[[sweep]]\nparameter = \"ps\"\nvalues = [0.1]\n",
+    )
+    .unwrap();
+    let o = bin()
+        .args([
+            "study",
+            spec.to_str().unwrap(),
+            "--out",
+            whole.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("another study"));
+}
