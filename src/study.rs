@@ -301,6 +301,7 @@ pub fn assemble(spec: &Spec, out: &Path) -> Result<()> {
         "point,{head},runs,recall,recall_sd,precision,precision_sd,accuracy,accuracy_sd,f1,f1_sd\n"
     );
     let metric_at = 4 + spec.sweep.len();
+    let mut stats: Vec<(usize, [f64; 8])> = Vec::new();
     for p in 0..spec.points() {
         let rows: Vec<Vec<f64>> = lines
             .iter()
@@ -317,12 +318,18 @@ pub fn assemble(spec: &Spec, out: &Path) -> Result<()> {
         }
         let n = rows.len() as f64;
         summary += &format!("{p},{},{}", spec.label(p), rows.len());
+        let mut st = [0.0; 8];
         for k in 0..4 {
             let mean = rows.iter().map(|r| r[k]).sum::<f64>() / n;
             let sd = (rows.iter().map(|r| (r[k] - mean).powi(2)).sum::<f64>() / n).sqrt();
             summary += &format!(",{mean:.6},{sd:.6}");
+            (st[2 * k], st[2 * k + 1]) = (mean, sd);
         }
+        stats.push((p, st));
         summary += "\n";
+    }
+    if let Some(svg) = figure(spec, &stats) {
+        write_atomically(&out.join("summary.svg"), |w| w.write_all(svg.as_bytes()))?;
     }
     for (name, text) in [
         ("runs.csv", runs),
@@ -332,6 +339,107 @@ pub fn assemble(spec: &Spec, out: &Path) -> Result<()> {
         write_atomically(&out.join(name), |w| w.write_all(text.as_bytes()))?;
     }
     Ok(())
+}
+
+/// Means with +-1 standard deviation bands against the first swept parameter, as in the paper's
+/// Fig. 8: recall, precision and F1 for a single sweep, else F1 for each value of the others.
+/// `None` when the first parameter is not a number.
+fn figure(spec: &Spec, stats: &[(usize, [f64; 8])]) -> Option<String> {
+    let x_of = |p: usize| {
+        let v = spec.values(p)[0];
+        v.as_float().or(v.as_integer().map(|i| i as f64))
+    };
+    let xs: Vec<f64> = stats.iter().map(|s| x_of(s.0)).collect::<Option<_>>()?;
+    let (x0, x1) = xs
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
+    // (name, metric index, the points of the series).
+    let mut series: Vec<(String, usize, Vec<usize>)> = Vec::new();
+    if spec.sweep.len() == 1 {
+        for (name, k) in [("recall", 0), ("precision", 1), ("F1", 3)] {
+            series.push((name.into(), k, (0..stats.len()).collect()));
+        }
+    } else {
+        for (i, s) in stats.iter().enumerate() {
+            let others: Vec<String> = spec.values(s.0)[1..]
+                .iter()
+                .map(|v| v.to_string())
+                .collect();
+            let name = format!(
+                "F1, {}",
+                spec.sweep[1..]
+                    .iter()
+                    .zip(&others)
+                    .map(|(w, v)| format!("{} = {v}", w.parameter))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            match series.iter_mut().find(|x| x.0 == name) {
+                Some(x) => x.2.push(i),
+                None => series.push((name, 3, vec![i])),
+            }
+        }
+    }
+    let (w, h, m) = (640.0, 420.0, 60.0);
+    let px = |x: f64| m + (x - x0) / (x1 - x0) * (w - 2.0 * m);
+    let py = |y: f64| h - m - y.clamp(0.0, 1.0) * (h - 2.0 * m);
+    let colours = [
+        "steelblue",
+        "darkorange",
+        "seagreen",
+        "firebrick",
+        "purple",
+        "saddlebrown",
+    ];
+    let mut svg = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n<path d=\"M{m} {m} V{} H{}\" stroke=\"black\" fill=\"none\"/>\n",
+        h - m,
+        w - m
+    );
+    for k in 0..=4 {
+        let y = k as f64 / 4.0;
+        svg += &format!(
+            "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{y}</text>\n",
+            m - 6.0,
+            py(y) + 4.0
+        );
+        let x = x0 + (x1 - x0) * k as f64 / 4.0;
+        svg += &format!(
+            "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{x:.3}</text>\n",
+            px(x),
+            h - m + 18.0
+        );
+    }
+    svg += &format!(
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n",
+        w / 2.0,
+        h - 16.0,
+        spec.sweep[0].parameter
+    );
+    for (c, (name, k, points)) in series.iter().enumerate() {
+        let colour = colours[c % colours.len()];
+        let at = |i: usize, sign: f64| {
+            let st = &stats[i].1;
+            format!(
+                "{:.1},{:.1}",
+                px(xs[i]),
+                py(st[2 * k] + sign * st[2 * k + 1])
+            )
+        };
+        let upper: Vec<String> = points.iter().map(|&i| at(i, 1.0)).collect();
+        let lower: Vec<String> = points.iter().rev().map(|&i| at(i, -1.0)).collect();
+        let mean: Vec<String> = points.iter().map(|&i| at(i, 0.0)).collect();
+        svg += &format!(
+            "<polygon points=\"{} {}\" fill=\"{colour}\" fill-opacity=\"0.2\"/>\n<polyline points=\"{}\" stroke=\"{colour}\" fill=\"none\" stroke-width=\"2\"/>\n<text x=\"{}\" y=\"{}\" fill=\"{colour}\">{name}</text>\n",
+            upper.join(" "),
+            lower.join(" "),
+            mean.join(" "),
+            m + 10.0,
+            m + 14.0 + 16.0 * c as f64
+        );
+    }
+    Some(svg + "</svg>\n")
 }
 
 /// `vbspc merge DIRS... --out DIR`: the parts of every shard folder into one study folder.
