@@ -56,6 +56,18 @@ pub fn select_hough(
     )
 }
 
+/// The device for `choice`: none for `cpu`, required for `gpu`, and for `auto` the adapter if
+/// there is one (else a notice, and the CPU).
+pub fn gpu_for(choice: Choice, adapter: Option<&str>, notice: fn(&str)) -> Result<Option<Gpu>> {
+    match choice {
+        Choice::Cpu => Ok(None),
+        Choice::Gpu => Gpu::new(adapter).map(Some),
+        Choice::Auto => Ok(Gpu::new(adapter)
+            .map_err(|e| notice(&format!("notice: {e}; running on the CPU backend")))
+            .ok()),
+    }
+}
+
 fn open<T>(
     choice: Choice,
     adapter: Option<&str>,
@@ -63,15 +75,15 @@ fn open<T>(
     gpu: impl FnOnce(Gpu, bool) -> Result<T>,
     cpu: impl FnOnce() -> T,
 ) -> Result<T> {
-    match choice {
-        Choice::Cpu => Ok(cpu()),
-        Choice::Gpu => gpu(Gpu::new(adapter)?, false),
-        Choice::Auto => match Gpu::new(adapter).and_then(|g| gpu(g, true)) {
-            Ok(b) => Ok(b),
-            Err(e) => {
+    let auto = choice == Choice::Auto;
+    match gpu_for(choice, adapter, notice)? {
+        None => Ok(cpu()),
+        Some(g) => match gpu(g, auto) {
+            Err(e) if auto => {
                 notice(&format!("notice: {e}; running on the CPU backend"));
                 Ok(cpu())
             }
+            r => r,
         },
     }
 }

@@ -18,6 +18,7 @@ use crate::job::{crd_rows, write_crd_rows, CrdRow};
 use crate::method::Method;
 use crate::output::{write_atomically, Trajectories};
 use crate::photons::Photons;
+use crate::score::classify;
 use crate::table;
 
 /// One pass in the summary.
@@ -182,26 +183,21 @@ fn run_pass(
     })
 }
 
-/// Station-signal count and the F1 of our labels against the flags, over flagged records.
+/// Station-signal count and the F1 of our labels against the flags, over the records the
+/// station flagged (1 or 2); `None` where it flagged none.
 fn agreement(pass: &CrdPass, ex: &Extraction) -> (Option<usize>, Option<f64>) {
-    let (mut tp, mut fp, mut fn_) = (0, 0, 0);
-    for (&f, &l) in pass.flag.iter().zip(&ex.labels) {
-        match (f, l != 0) {
-            (2, true) => tp += 1,
-            (2, false) => fn_ += 1,
-            (1, true) => fp += 1,
-            _ => {}
-        }
-    }
-    if pass.flag.iter().all(|&f| f == 0) {
+    let (truth, ours): (Vec<u32>, Vec<u32>) = pass
+        .flag
+        .iter()
+        .zip(&ex.labels)
+        .filter(|(&f, _)| f != 0)
+        .map(|(&f, &l)| (u32::from(f == 2), u32::from(l != 0)))
+        .unzip();
+    if truth.is_empty() {
         return (None, None);
     }
-    let f1 = if tp == 0 {
-        0.0
-    } else {
-        2.0 * tp as f64 / (2 * tp + fp + fn_) as f64
-    };
-    (Some(tp + fn_), Some(f1))
+    let s = classify(&truth, &ours);
+    (Some(s.signal), Some(if s.tp == 0 { 0.0 } else { s.f1 }))
 }
 
 fn file_name(p: &Path) -> Result<String> {

@@ -145,6 +145,18 @@ impl Pass {
         self.t.len()
     }
 
+    pub fn duration(&self) -> f64 {
+        self.t[self.len() - 1] - self.t[0]
+    }
+
+    /// The first search window: the fixed one, or `min_pulses` pulse periods; never longer
+    /// than the pass (nor shorter than a period).
+    pub fn first_window(&self, cfg: &Config) -> f64 {
+        cfg.window
+            .unwrap_or(cfg.min_pulses * self.period)
+            .min(self.duration().max(self.period))
+    }
+
     /// Pulses fired over `[a, b]`, counting those that saw no photon.
     pub fn pulses_in(&self, a: f64, b: f64) -> f64 {
         (b - a) / self.period + 1.0
@@ -512,11 +524,7 @@ fn track_fit(pass: &Pass, members: &[usize], max_deg: usize) -> Option<Piecewise
 fn significant(pass: &Pass, track: &Track, cfg: &Config) -> bool {
     let half = 2.0 * cfg.jitter;
     let (a, b) = track.fit.span();
-    let lo = pass.t.partition_point(|&x| x < a);
-    let hi = pass.t.partition_point(|&x| x <= b);
-    let n = (lo..hi)
-        .filter(|&i| (pass.r[i] - track.fit.eval(pass.t[i])).abs() <= half)
-        .count();
+    let n = in_band(pass, track, cfg);
     let mu = pass.rho * 2.0 * half * pass.pulses_in(a, b);
     let degree = track
         .fit
@@ -729,11 +737,7 @@ pub(crate) fn extract_seeded(
             ..Default::default()
         });
     };
-    let duration = pass.t[pass.len() - 1] - pass.t[0];
-    let w = cfg
-        .window
-        .unwrap_or(cfg.min_pulses * pass.period)
-        .min(duration.max(pass.period));
+    let w = pass.first_window(cfg);
     let mut timings = vec![("prepare", clock.elapsed().as_secs_f64())];
     let clock = Instant::now();
     let seeds = seeder(&pass, w)?;
@@ -761,11 +765,8 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         });
     };
     timings.push(("prepare", clock.elapsed().as_secs_f64()));
-    let duration = pass.t[pass.len() - 1] - pass.t[0];
-    let mut w = cfg
-        .window
-        .unwrap_or(cfg.min_pulses * pass.period)
-        .min(duration.max(pass.period));
+    let duration = pass.duration();
+    let mut w = pass.first_window(cfg);
     let mut found: Vec<(Vec<usize>, Track)> = Vec::new();
     let mut window = None;
     let mut notes = Vec::new();

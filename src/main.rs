@@ -11,7 +11,6 @@ use vbspc::bench;
 use vbspc::compare::{compare, Setup};
 use vbspc::error::{Error, Result};
 use vbspc::extract::Config;
-use vbspc::gpu::Gpu;
 use vbspc::hough::HoughBackend;
 use vbspc::job::{extract_file, Outputs};
 use vbspc::method::Method;
@@ -258,7 +257,6 @@ impl RunArgs {
     /// The backends and inputs the chosen method needs; `own` is the prediction to use for
     /// O-C when no --prediction is given (a simulated scene's).
     fn tools(&self, own: Option<Prediction>) -> Result<Tools> {
-        let notice = |m: &str| eprintln!("{m}");
         let (adapter, choice) = (self.adapter.as_deref(), self.backend);
         let mut tools = Tools {
             vote: None,
@@ -314,22 +312,6 @@ impl Tools {
     }
 }
 
-/// The GPU for the rows that need one: none for `cpu`, required for `gpu`, and for `auto` the
-/// adapter if there is one (else a notice ending in `without`).
-fn open_gpu(choice: Choice, adapter: Option<&str>, without: &str) -> Result<Option<Gpu>> {
-    match choice {
-        Choice::Cpu => Ok(None),
-        Choice::Gpu => Gpu::new(adapter).map(Some),
-        Choice::Auto => match Gpu::new(adapter) {
-            Ok(g) => Ok(Some(g)),
-            Err(e) => {
-                eprintln!("notice: {e}; {without}");
-                Ok(None)
-            }
-        },
-    }
-}
-
 /// A memory size in MiB as bytes.
 fn mib(v: f64, name: &str) -> Result<u64> {
     if v.is_finite() && v > 0.0 && v < 1e7 {
@@ -339,6 +321,11 @@ fn mib(v: f64, name: &str) -> Result<u64> {
             "--{name} must be a positive number of MiB, not {v}"
         )))
     }
+}
+
+/// Where the library's notices (a CPU fallback) go: stderr.
+fn notice(m: &str) {
+    eprintln!("{m}");
 }
 
 fn main() -> ExitCode {
@@ -682,7 +669,7 @@ fn run(cli: Cli) -> Result<()> {
             adapter,
             hough_memory,
         } => {
-            let gpu = open_gpu(backend, adapter.as_deref(), "timing the CPU backends only")?;
+            let gpu = backend::gpu_for(backend, adapter.as_deref(), notice)?;
             let memory = mib(hough_memory, "hough-memory")?;
             let rows = bench::methods(runs, gpu.as_ref(), memory)?;
             print!("{}", bench::methods_table(&rows));
@@ -724,11 +711,7 @@ fn run(cli: Cli) -> Result<()> {
             if !prediction_bias.is_finite() {
                 return Err(Error::new("--prediction-bias must be a number of seconds"));
             }
-            let gpu = open_gpu(
-                backend,
-                adapter.as_deref(),
-                "comparing the CPU backends only",
-            )?;
+            let gpu = backend::gpu_for(backend, adapter.as_deref(), notice)?;
             let setup = Setup {
                 runs,
                 bias: prediction_bias,

@@ -90,8 +90,7 @@ impl Prediction {
                         d(a).total_cmp(&d(b))
                     })
                     .expect("a prediction has a segment");
-                let u = x - s.t0;
-                s.coeffs.iter().rev().fold(0.0, |acc, c| acc * u + c)
+                crate::sim::poly(&s.coeffs, x - s.t0)
             }
         }
     }

@@ -83,9 +83,19 @@ impl Spec {
         Ok(spec)
     }
 
-    pub fn builtin(name: &str) -> Option<Spec> {
-        let text = BUILTIN.iter().find(|(n, _)| *n == name)?.1;
-        Spec::parse(Path::new(name), text).ok()
+    /// The text of a built-in spec, or an error listing them.
+    pub fn builtin(name: &str) -> Result<&'static str> {
+        BUILTIN
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, t)| *t)
+            .ok_or_else(|| {
+                let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
+                Error::new(format!(
+                    "no built-in study '{name}'; there are {}",
+                    names.join(", ")
+                ))
+            })
     }
 
     pub fn points(&self) -> usize {
