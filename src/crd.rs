@@ -417,7 +417,7 @@ fn scan(
         Some(b) => (b, '\u{feff}'.len_utf8()),
         None => (text, 0),
     };
-    if body.trim().is_empty() {
+    if body.split_ascii_whitespace().next().is_none() {
         return Err(Error::file(path, "empty file"));
     }
     let mut sc = Scanner::new(path);
@@ -446,11 +446,20 @@ fn scan(
 pub fn for_each_pass(
     path: &Path,
     lenient: bool,
+    each: impl FnMut(CrdPass, u64) -> Result<()>,
+) -> Result<usize> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    stream(path, std::io::BufReader::new(file), lenient, each)
+}
+
+/// [`for_each_pass`] over any reader (`path` only for messages): the same passes, warnings and
+/// errors as [`parse`] of the whole text.
+pub fn stream(
+    path: &Path,
+    mut reader: impl std::io::BufRead,
+    lenient: bool,
     mut each: impl FnMut(CrdPass, u64) -> Result<()>,
 ) -> Result<usize> {
-    use std::io::BufRead;
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut reader = std::io::BufReader::new(file);
     let mut sc = Scanner::new(path);
     let (mut warnings, mut buf) = (0, Vec::new());
     let (mut number, mut read, mut blank) = (0, 0u64, true);
@@ -470,7 +479,8 @@ pub fn for_each_pass(
                 line = rest.to_string().into();
             }
         }
-        blank &= line.trim().is_empty();
+        // Blank as the record splitter sees it (ASCII whitespace), so both readers agree.
+        blank &= line.split_ascii_whitespace().next().is_none();
         sc.feed(&line, (number, 0), None, (lenient, &mut warnings))?;
         for pass in sc.done.drain(..) {
             each(pass, read)?;

@@ -66,6 +66,9 @@ pub const BUILTIN: [(&str, &str); 2] = [
     ),
 ];
 
+/// More points than this is a mistake in a spec (and would take long just to check).
+const MAX_POINTS: usize = 100_000;
+
 impl Spec {
     pub fn parse(path: &Path, text: &str) -> Result<Spec> {
         let spec: Spec = toml::from_str(text)
@@ -74,6 +77,15 @@ impl Spec {
             return Err(Error::file(
                 path,
                 "runs and every sweep's values must be non-empty",
+            ));
+        }
+        let points = spec.sweep.iter().try_fold(1usize, |n, s| {
+            n.checked_mul(s.values.len()).filter(|&n| n <= MAX_POINTS)
+        });
+        if points.is_none() {
+            return Err(Error::file(
+                path,
+                format!("the sweeps make more than {MAX_POINTS} points; split the study"),
             ));
         }
         // Every point must make a valid scene and config: find out now, not mid-study.

@@ -1,18 +1,23 @@
 //! The photon CSV contract: columns by name (`t`, `range`, any others carried through), and the
 //! labelled copy written back in input order with a `target` column.
 
+use std::io::Read;
 use std::path::Path;
 
 use crate::error::{Error, Result};
 use crate::output::write_atomically;
 use crate::photons::Photons;
 
-fn reader(path: &Path) -> Result<csv::Reader<std::fs::File>> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    Ok(csv::ReaderBuilder::new()
+/// Strict: every row has the header's number of fields.
+fn csv_reader<R: Read>(data: R) -> csv::Reader<R> {
+    csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(false)
-        .from_reader(file))
+        .from_reader(data)
+}
+
+fn open(path: &Path) -> Result<std::fs::File> {
+    std::fs::File::open(path).map_err(|e| Error::io(path, e))
 }
 
 fn csv_error(path: &Path, e: csv::Error) -> Error {
@@ -44,10 +49,11 @@ fn column(headers: &csv::StringRecord, name: &str) -> Option<usize> {
 /// file order. Errors name the file, the line and the column.
 fn for_each_row(
     path: &Path,
+    data: impl Read,
     names: &[&str],
     mut row: impl FnMut(usize, &[&str]) -> Result<()>,
 ) -> Result<()> {
-    let mut rdr = reader(path)?;
+    let mut rdr = csv_reader(data);
     let headers = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
     if headers.is_empty() || headers.iter().all(|h| h.trim().is_empty()) {
         return Err(Error::file(
@@ -89,8 +95,13 @@ fn for_each_row(
 
 /// Reads `t` and `range` of every row.
 pub fn read_photons(path: &Path) -> Result<Photons> {
+    parse_photons(path, open(path)?)
+}
+
+/// [`read_photons`] from any reader (`path` only for messages).
+pub fn parse_photons(path: &Path, data: impl Read) -> Result<Photons> {
     let mut photons = Photons::default();
-    for_each_row(path, &["t", "range"], |line, f| {
+    for_each_row(path, data, &["t", "range"], |line, f| {
         let number = |s: &str, name: &str| match s.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
             Ok(_) => Err(Error::at(
@@ -121,7 +132,7 @@ pub fn read_photons(path: &Path) -> Result<Photons> {
 /// Reads a column of target numbers (`truth` of a simulation, `target` of a labelling).
 pub fn read_targets(path: &Path, name: &str) -> Result<Vec<u32>> {
     let mut out = Vec::new();
-    for_each_row(path, &[name], |line, f| {
+    for_each_row(path, open(path)?, &[name], |line, f| {
         let k = f[0].parse::<u32>().map_err(|_| {
             Error::at(
                 path,
@@ -139,7 +150,7 @@ pub fn read_targets(path: &Path, name: &str) -> Result<Vec<u32>> {
 /// Writes `output`: every input row and column as read, plus `target`, in input order. The
 /// input is read a second time rather than kept, so its other columns cost no memory.
 pub fn write_labels(input: &Path, output: &Path, labels: &[u32]) -> Result<()> {
-    let mut rdr = reader(input)?;
+    let mut rdr = csv_reader(open(input)?);
     let mut headers = rdr.headers().map_err(|e| csv_error(input, e))?.clone();
     let replace = column(&headers, "target");
     if replace.is_none() {
