@@ -798,9 +798,15 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         // Once a target is found, two doublings in a row that neither add a track nor grow
         // one end the search: a track found in part at one T often needs a longer T for the
         // seeds of its other parts, which then merge with it.
+        // Only a track that grew beyond its windows (spans 2 T) counts as found here: a chance
+        // alignment inside one window must not end the search for a sparse target.
         let after: usize = found.iter().map(|(m, _)| m.len()).sum();
         idle = if added || after > before { 0 } else { idle + 1 };
-        let stalled = !found.is_empty() && idle >= 2;
+        let grown = found.iter().any(|(_, tr)| {
+            let (a, b) = tr.fit.span();
+            b - a >= 2.0 * w
+        });
+        let stalled = grown && idle >= 2;
         if stalled || found.len() >= cfg.max_targets || cfg.window.is_some() || w >= duration {
             break;
         }

@@ -3,13 +3,13 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::blocks;
 use crate::crd;
 use crate::error::Result;
 use crate::extract::{Config, Extraction};
 use crate::method::Method;
 use crate::output::{write_atomically, Trajectories};
 use crate::photons::Photons;
-use crate::table;
 
 /// Where `extract` writes.
 #[derive(Clone, Debug, Default)]
@@ -19,34 +19,54 @@ pub struct Outputs {
     pub crd_out: Option<PathBuf>,
 }
 
+/// What one pass (a CRD pass, or a block of a photon table) gave.
+pub struct PassReport {
+    pub name: String,
+    pub photons: usize,
+    /// Photons labelled signal.
+    pub signal: usize,
+    /// The extraction; its labels may be gone (written already).
+    pub ex: Extraction,
+}
+
 /// What one input gave, pass by pass.
 pub struct Report {
-    pub passes: Vec<(String, usize, Extraction)>,
+    pub passes: Vec<PassReport>,
     /// Malformed records skipped under `--lenient`.
     pub warnings: usize,
 }
 
-/// Extracts every pass of `input` and writes `out`. Target ids run on across passes.
+/// How an input is read.
+#[derive(Clone, Copy, Debug)]
+pub struct Reading {
+    /// CRD: count malformed records as warnings instead of failing.
+    pub lenient: bool,
+    /// Photon tables: photons per block (see [`blocks`]).
+    pub block: usize,
+}
+
+impl Default for Reading {
+    fn default() -> Self {
+        Reading {
+            lenient: false,
+            block: blocks::BLOCK,
+        }
+    }
+}
+
+/// Extracts every pass of `input` (`-`: a photon table on standard input) and writes `out`.
+/// Target ids run on across passes.
 pub fn extract_file(
     input: &Path,
     out: &Outputs,
     cfg: &Config,
     method: &Method,
-    lenient: bool,
+    reading: Reading,
 ) -> Result<Report> {
     if crd::is_crd_path(input) {
-        extract_crd(input, out, cfg, method, lenient)
+        extract_crd(input, out, cfg, method, reading.lenient)
     } else {
-        let photons = table::read_photons(input)?;
-        let ex = method.run(&photons, cfg)?;
-        table::write_labels(input, &out.labels, &ex.labels)?;
-        if let Some(p) = &out.trajectories {
-            Trajectories::from_tracks(&ex.tracks, 1).write(p)?;
-        }
-        Ok(Report {
-            passes: vec![(input.display().to_string(), photons.len(), ex)],
-            warnings: 0,
-        })
+        blocks::extract_csv(input, out, cfg, method, reading.block)
     }
 }
 
@@ -107,11 +127,12 @@ fn extract_crd(
             .extend(Trajectories::from_tracks(&ex.tracks, next_id).targets);
         next_id += ex.tracks.len() as u32;
         rows.extend(crd_rows(pass, &ex.labels));
-        passes.push((
-            format!("{} {} {}", pass.station, pass.target, pass.start),
-            pass.t.len(),
+        passes.push(PassReport {
+            name: format!("{} {} {}", pass.station, pass.target, pass.start),
+            photons: pass.t.len(),
+            signal: ex.labels.iter().filter(|&&l| l != 0).count(),
             ex,
-        ));
+        });
     }
     write_crd_rows(&out.labels, &rows)?;
     if let Some(p) = &out.trajectories {

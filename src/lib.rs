@@ -9,6 +9,7 @@
 pub mod backend;
 pub mod batch;
 pub mod bench;
+pub mod blocks;
 pub mod compare;
 pub mod crd;
 pub mod error;

@@ -12,7 +12,7 @@ use vbspc::compare::{compare, Setup};
 use vbspc::error::{Error, Result};
 use vbspc::extract::Config;
 use vbspc::hough::HoughBackend;
-use vbspc::job::{extract_file, Outputs};
+use vbspc::job::{extract_file, Outputs, PassReport, Reading};
 use vbspc::method::Method;
 use vbspc::oc::Prediction;
 use vbspc::output::{write_atomically, Trajectories};
@@ -37,8 +37,9 @@ struct Cli {
 enum Command {
     /// Label every photon of a CSV (t, range) or CRD full-rate file as noise or target k.
     Extract {
+        /// Photon table (CSV; `-` reads standard input) or CRD full-rate file (.frd, .fr2, .crd).
         input: PathBuf,
-        /// LABELS.csv: every input row and column plus `target` (0 = noise).
+        /// LABELS.csv: every input row and column plus `target` (0 = noise); `-` writes standard output.
         #[arg(long, short)]
         output: PathBuf,
         /// TRAJ.json: the fitted trajectories as polynomial segments.
@@ -50,6 +51,10 @@ enum Command {
         /// Count malformed CRD records as warnings instead of failing.
         #[arg(long)]
         lenient: bool,
+        /// A photon table with more photons than this is extracted in time blocks of this size
+        /// (memory stays bounded; it must then be in time order); tracks keep their ids across blocks.
+        #[arg(long, default_value_t = vbspc::blocks::BLOCK)]
+        block_photons: usize,
         /// Print stage times.
         #[arg(long)]
         timings: bool,
@@ -440,6 +445,7 @@ fn run(cli: Cli) -> Result<()> {
             trajectories,
             crd_out,
             lenient,
+            block_photons,
             timings,
             run,
         } => {
@@ -451,7 +457,14 @@ fn run(cli: Cli) -> Result<()> {
                 trajectories,
                 crd_out,
             };
-            let report = extract_file(&input, &out, &cfg, &method, lenient)?;
+            if block_photons == 0 {
+                return Err(Error::new("--block-photons must be at least 1"));
+            }
+            let reading = Reading {
+                lenient,
+                block: block_photons,
+            };
+            let report = extract_file(&input, &out, &cfg, &method, reading)?;
             if report.warnings > 0 {
                 eprintln!(
                     "warning: {} malformed record(s) in {} skipped (--lenient)",
@@ -459,8 +472,13 @@ fn run(cli: Cli) -> Result<()> {
                     input.display()
                 );
             }
-            for (name, n, ex) in &report.passes {
-                let found = ex.labels.iter().filter(|&&l| l != 0).count();
+            for PassReport {
+                name,
+                photons: n,
+                signal: found,
+                ex,
+            } in &report.passes
+            {
                 eprintln!(
                     "{name}: {n} photons, {} target(s), {found} signal photons, {}",
                     ex.tracks.len(),

@@ -15,6 +15,14 @@ pub fn write_atomically(
     path: &Path,
     body: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
+    write_atomically_or(path, |w| body(w).map_err(|e| Error::io(path, e)))
+}
+
+/// [`write_atomically`] for a body that can fail with any error (an input's, say).
+pub fn write_atomically_or<T>(
+    path: &Path,
+    body: impl FnOnce(&mut dyn Write) -> Result<T>,
+) -> Result<T> {
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -27,22 +35,40 @@ pub fn write_atomically(
         name.to_string_lossy(),
         std::process::id()
     ));
+    let io = |e| Error::io(path, e);
     let result = (|| {
-        let file = std::fs::File::create(&tmp)?;
+        let file = std::fs::File::create(&tmp).map_err(io)?;
         let mut w = BufWriter::new(file);
-        body(&mut w)?;
-        let file = w.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        std::fs::rename(&tmp, path)
+        let value = body(&mut w)?;
+        let file = w.into_inner().map_err(|e| io(e.into_error()))?;
+        file.sync_all().map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)?;
+        Ok(value)
     })();
-    result.map_err(|e| {
+    if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
-        Error::io(path, e)
-    })
+    }
+    result
+}
+
+/// `-` is standard input or output.
+pub fn is_std(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// [`write_atomically_or`], or straight to standard output for `-` (a pipe has no old file to keep).
+pub fn write_output<T>(path: &Path, body: impl FnOnce(&mut dyn Write) -> Result<T>) -> Result<T> {
+    if !is_std(path) {
+        return write_atomically_or(path, body);
+    }
+    let mut w = BufWriter::new(std::io::stdout().lock());
+    let value = body(&mut w)?;
+    w.flush().map_err(|e| Error::io(path, e))?;
+    Ok(value)
 }
 
 /// `TRAJ.json`: R(t) = sum coeffs[i] (t - t0)^i on [t_start, t_end].
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Trajectories {
     pub targets: Vec<Target>,
 }

@@ -69,6 +69,35 @@ fn each_scenario_class_is_found() {
 }
 
 #[test]
+fn a_chance_alignment_does_not_end_the_search_for_a_sparse_target() {
+    // The last 55 363 photons (93.8-120 s) of the night scene, as its CSV holds them: seven
+    // noise photons line up within 20 ms (found at the first T), while the target (20 signal
+    // photons a second) needs T near 0.5 s.
+    let mut sc = Scenario::preset("night").unwrap();
+    sc.duration = 120.0;
+    let sim = simulate(&sc);
+    let keep: Vec<usize> = (187_502..sim.photons.len()).collect();
+    let round = |x: f64, d: usize| format!("{x:.d$}").parse::<f64>().unwrap();
+    let photons = Photons {
+        t: keep.iter().map(|&i| round(sim.photons.t[i], 9)).collect(),
+        range: keep
+            .iter()
+            .map(|&i| round(sim.photons.range[i], 6))
+            .collect(),
+    };
+    let truth: Vec<u32> = keep.iter().map(|&i| sim.truth[i]).collect();
+    let ex = extract(&photons, &Config::default(), &CpuVote).unwrap();
+    let s = classify(&truth, &ex.labels);
+    assert!(
+        s.recall > 0.9,
+        "recall {:.3} precision {:.3}, {} tracks",
+        s.recall,
+        s.precision,
+        ex.tracks.len()
+    );
+}
+
+#[test]
 fn noise_only_input_reports_no_target() {
     for seed in [11, 12] {
         let (_, n) = f1_of("noise", Some(seed), &CpuVote);
@@ -448,6 +477,85 @@ fn simulate_extract_score_round_trip_keeps_rows_and_columns() {
     let o = extract_cli(&photons, &d.join("l3.csv"), &["--method", "oc"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("--prediction"), "{err}");
+}
+
+#[test]
+fn a_long_table_streams_in_time_blocks_through_pipes() {
+    let d = scratch("blocks");
+    let (photons, truth) = (d.join("p.csv"), d.join("truth.json"));
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let sim = |out: &str| {
+        let mut c = bin();
+        c.args([
+            "simulate",
+            "--preset",
+            "night",
+            "--duration",
+            "20",
+            "-o",
+            out,
+        ]);
+        c
+    };
+    assert!(sim(&s(&photons))
+        .args(["--truth", &s(&truth)])
+        .status()
+        .unwrap()
+        .success());
+    let input = std::fs::read_to_string(&photons).unwrap();
+    // simulate | extract - -o - in blocks of 10 000 photons (the scene has about 40 000).
+    let mut producer = sim("-")
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let traj = d.join("traj.json");
+    let o = bin()
+        .args(["extract", "-", "-o", "-", "--backend", "cpu"])
+        .args(["--block-photons", "10000", "--trajectories", &s(&traj)])
+        .stdin(producer.stdout.take().unwrap())
+        .output()
+        .unwrap();
+    assert!(producer.wait().unwrap().success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(err.matches(" signal photons").count(), 4, "{err}");
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(out.lines().count(), input.lines().count());
+    for (a, b) in out.lines().zip(input.lines()).skip(1) {
+        assert!(a.starts_with(b), "row order changed: {a} vs {b}");
+    }
+    // One target, one id across the blocks, as good as the whole pass.
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&traj).unwrap()).unwrap();
+    assert_eq!(v["targets"].as_array().unwrap().len(), 1, "{v}");
+    assert!(v["targets"][0]["segments"].as_array().unwrap().len() >= 4);
+    let labels = d.join("l.csv");
+    std::fs::write(&labels, &out).unwrap();
+    let whole = d.join("whole.csv");
+    assert!(extract_cli(&photons, &whole, &[]).status.success());
+    let f1 = |l: &Path| {
+        let t = vbspc::table::read_targets(&photons, "truth").unwrap();
+        classify(&t, &vbspc::table::read_targets(l, "target").unwrap()).f1
+    };
+    let (blocked, whole) = (f1(&labels), f1(&whole));
+    assert!(
+        blocked > 0.85 && blocked > whole - 0.02,
+        "{blocked} vs {whole}"
+    );
+    // Beyond one block, time order is required: an earlier epoch after a finished block fails.
+    let mut rows: Vec<&str> = input.lines().collect();
+    let early = rows.remove(100);
+    rows.insert(30_000, early);
+    let shuffled = write(&d, "shuffled.csv", &(rows.join("\n") + "\n"));
+    let o = extract_cli(&shuffled, &d.join("x.csv"), &["--block-photons", "10000"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success()
+            && err.contains("shuffled.csv:30001: field 't'")
+            && err.contains("time order"),
+        "{err}"
+    );
+    assert!(!d.join("x.csv").exists());
 }
 
 #[test]
