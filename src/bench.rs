@@ -10,6 +10,7 @@ use crate::gpu::{Gpu, GpuVote};
 use crate::hough::{CpuHough, GpuHough, HoughBackend};
 use crate::method::Method;
 use crate::oc::Prediction;
+use crate::plot;
 use crate::score::classify;
 use crate::sim::{simulate, Scenario};
 use crate::vote::{CpuVote, VoteBackend};
@@ -208,74 +209,18 @@ pub fn scaling_csv(points: &[ScalePoint]) -> String {
 
 /// Time against pairs on log-log axes, with the line of the median throughput: points on the
 /// line mean the cost is the pairs and nothing else.
-pub fn scaling_svg(points: &[ScalePoint]) -> String {
-    let (w, h, m) = (640.0, 420.0, 60.0);
-    let lx: Vec<f64> = points
+pub fn scaling_figure(points: &[ScalePoint]) -> Result<String> {
+    let xy: Vec<(f64, f64)> = points
         .iter()
-        .map(|p| (p.pairs.max(1) as f64).log10())
+        .map(|p| (p.pairs.max(1) as f64, p.ms.max(1e-3)))
         .collect();
-    let ly: Vec<f64> = points.iter().map(|p| p.ms.max(1e-3).log10()).collect();
-    let range = |v: &[f64]| {
-        let lo = v.iter().copied().fold(f64::MAX, f64::min).floor();
-        let hi = v.iter().copied().fold(f64::MIN, f64::max).ceil();
-        (lo, hi.max(lo + 1.0))
+    let per = median(xy.iter().map(|(x, y)| (y / x).log10()).collect());
+    let axes = plot::Axes {
+        title: "extract: time against the pairs voted",
+        x: "photon pairs voted",
+        y: "extract time (ms)",
     };
-    let ((x0, x1), (y0, y1)) = (range(&lx), range(&ly));
-    let px = |x: f64| m + (x - x0) / (x1 - x0) * (w - 2.0 * m);
-    let py = |y: f64| h - m - (y - y0) / (y1 - y0) * (h - 2.0 * m);
-    let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n"
-    );
-    s += &format!(
-        "<path d=\"M{m} {m} V{} H{}\" stroke=\"black\" fill=\"none\"/>\n",
-        h - m,
-        w - m
-    );
-    for d in x0 as i32..=x1 as i32 {
-        s += &format!(
-            "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">1e{d}</text>\n",
-            px(d as f64),
-            h - m + 18.0
-        );
-    }
-    for d in y0 as i32..=y1 as i32 {
-        s += &format!(
-            "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">1e{d}</text>\n",
-            m - 6.0,
-            py(d as f64) + 4.0
-        );
-    }
-    s += &format!(
-        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">photon pairs voted</text>\n",
-        w / 2.0,
-        h - 16.0
-    );
-    s += &format!(
-        "<text x=\"16\" y=\"{}\" transform=\"rotate(-90 16 {})\" text-anchor=\"middle\">extract time (ms)</text>\n",
-        h / 2.0,
-        h / 2.0
-    );
-    // Median ms per pair: the line time = pairs * that.
-    let per = median(lx.iter().zip(&ly).map(|(x, y)| y - x).collect());
-    s += &format!(
-        "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"grey\" stroke-dasharray=\"4 4\"/>\n",
-        px(x0),
-        py(x0 + per),
-        px(x1),
-        py(x1 + per)
-    );
-    for (p, (x, y)) in points.iter().zip(lx.iter().zip(&ly)) {
-        s += &format!(
-            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"steelblue\"><title>{} s, T {} s, {} noise/pulse: {} photons</title></circle>\n",
-            px(*x),
-            py(*y),
-            p.duration,
-            p.window,
-            p.noise,
-            p.photons
-        );
-    }
-    s + "</svg>\n"
+    plot::loglog(&axes, &xy, 10f64.powf(per))
 }
 
 #[cfg(test)]
@@ -283,7 +228,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_scaling_plot_has_a_point_per_measurement_inside_the_axes() {
+    fn the_scaling_figure_has_a_point_per_measurement_inside_the_axes() {
         let points: Vec<ScalePoint> = [(3e6, 96.0), (5e7, 1100.0), (2e8, 1150.0)]
             .iter()
             .map(|&(pairs, ms)| ScalePoint {
@@ -295,8 +240,7 @@ mod tests {
                 ms,
             })
             .collect();
-        let svg = scaling_svg(&points);
-        assert!(svg.starts_with("<svg") && svg.ends_with("</svg>\n"));
+        let svg = scaling_figure(&points).unwrap();
         let cx: Vec<f64> = svg
             .match_indices("<circle cx=\"")
             .map(|(i, m)| {
@@ -304,8 +248,8 @@ mod tests {
                 rest[..rest.find('"').unwrap()].parse().unwrap()
             })
             .collect();
-        assert_eq!(cx.len(), 3);
-        assert!(cx.iter().all(|&x| (60.0..=580.0).contains(&x)), "{cx:?}");
+        assert_eq!(cx.len(), 3, "{svg}");
+        assert!(cx.iter().all(|&x| (60.0..=710.0).contains(&x)), "{cx:?}");
         assert_eq!(scaling_csv(&points).lines().count(), 4);
     }
 }

@@ -61,6 +61,19 @@ enum Command {
         #[command(flatten)]
         run: RunArgs,
     },
+    /// Plot a labelled pass: photons coloured by target, with the fitted trajectories.
+    Plot {
+        /// LABELS.csv from `extract` (columns t, range, target).
+        labels: PathBuf,
+        /// TRAJ.json from `extract`: the fits drawn over the photons.
+        #[arg(long)]
+        trajectories: Option<PathBuf>,
+        /// FIG.svg or FIG.png.
+        #[arg(long, short)]
+        output: PathBuf,
+        #[arg(long, default_value = "photons by label, with the fitted trajectories")]
+        title: String,
+    },
     /// Simulate a pass: photons with a `truth` column, and the truth as JSON.
     Simulate {
         /// A named scene (see --list), or the Table 1 scene.
@@ -120,7 +133,7 @@ enum Command {
         /// Runs per measurement (the median is kept).
         #[arg(long, default_value_t = 3)]
         runs: usize,
-        /// Write bench_methods.csv, bench_scaling.csv and bench_scaling.svg here.
+        /// Write bench_methods.csv, bench_scaling.csv and bench_scaling.svg/.png here.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Skip the scaling sweep (a few minutes on two cores; its largest input, 10^7
@@ -509,6 +522,26 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Plot {
+            labels,
+            trajectories,
+            output,
+            title,
+        } => {
+            let photons = table::read_photons(&labels)?;
+            let targets = table::read_targets(&labels, "target")?;
+            let curves = match trajectories {
+                Some(p) => vbspc::plot::curves_of(&vbspc::output::Trajectories::read(&p)?),
+                None => Vec::new(),
+            };
+            let axes = vbspc::plot::Axes {
+                title: &title,
+                x: "t (s)",
+                y: "range",
+            };
+            let svg = vbspc::plot::photons(&axes, &photons.t, &photons.range, &targets, &curves)?;
+            vbspc::plot::write_as(&output, &svg)
+        }
         Command::Simulate {
             preset,
             scenario: file,
@@ -706,7 +739,10 @@ fn run(cli: Cli) -> Result<()> {
                 write("bench_methods.csv", bench::methods_csv(&rows))?;
                 if !points.is_empty() {
                     write("bench_scaling.csv", bench::scaling_csv(&points))?;
-                    write("bench_scaling.svg", bench::scaling_svg(&points))?;
+                    vbspc::plot::write(
+                        &dir.join("bench_scaling"),
+                        &bench::scaling_figure(&points)?,
+                    )?;
                 }
             }
             Ok(())

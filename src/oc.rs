@@ -34,10 +34,7 @@ impl Prediction {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("json"))
         {
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-            let traj: Trajectories = serde_json::from_str(&text)
-                .map_err(|e| Error::at(path, e.line(), None, format!("not a TRAJ.json: {e}")))?;
-            let segments = traj
+            let segments = Trajectories::read(path)?
                 .targets
                 .into_iter()
                 .next()

@@ -115,6 +115,12 @@ impl Trajectories {
         Trajectories { targets }
     }
 
+    pub fn read(path: &Path) -> Result<Trajectories> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        serde_json::from_str(&text)
+            .map_err(|e| Error::at(path, e.line(), None, format!("not a TRAJ.json: {e}")))
+    }
+
     pub fn write(&self, path: &Path) -> Result<()> {
         write_atomically(path, |w| {
             serde_json::to_writer_pretty(&mut *w, self).map_err(std::io::Error::other)?;

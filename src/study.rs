@@ -20,6 +20,7 @@ use serde::Deserialize;
 use crate::error::{Error, Result};
 use crate::extract::{extract, Config};
 use crate::output::write_atomically;
+use crate::plot;
 use crate::score::classify;
 use crate::sim::{simulate, Scenario};
 use crate::vote::CpuVote;
@@ -350,8 +351,26 @@ pub fn assemble(spec: &Spec, out: &Path) -> Result<()> {
         stats.push((p, st));
         summary += "\n";
     }
-    if let Some(svg) = figure(spec, &stats) {
-        write_atomically(&out.join("summary.svg"), |w| w.write_all(svg.as_bytes()))?;
+    if let Some(series) = figure(spec, &stats) {
+        let axes = plot::Axes {
+            title: "mean +- 1 sigma over the runs of each point",
+            x: &spec.sweep[0].parameter,
+            y: "score",
+        };
+        plot::write(&out.join("summary"), &plot::bands(&axes, &series)?)?;
+    }
+    // A typical run to show: the upper median of F1 over every run (ties: the first).
+    let f1 = |l: &(usize, usize, String, String)| {
+        l.2.rsplit(',')
+            .next()
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
+    let mut order: Vec<usize> = (0..lines.len()).collect();
+    order.sort_by(|&a, &b| f1(&lines[a]).total_cmp(&f1(&lines[b])).then(a.cmp(&b)));
+    if let Some(&k) = order.get(order.len() / 2) {
+        let svg = example(spec, lines[k].0, lines[k].1)?;
+        plot::write(&out.join("example"), &svg)?;
     }
     for (name, text) in [
         ("runs.csv", runs),
@@ -366,16 +385,12 @@ pub fn assemble(spec: &Spec, out: &Path) -> Result<()> {
 /// Means with +-1 standard deviation bands against the first swept parameter, as in the paper's
 /// Fig. 8: recall, precision and F1 for a single sweep, else F1 for each value of the others.
 /// `None` when the first parameter is not a number.
-fn figure(spec: &Spec, stats: &[(usize, [f64; 8])]) -> Option<String> {
+fn figure(spec: &Spec, stats: &[(usize, [f64; 8])]) -> Option<Vec<plot::Band>> {
     let x_of = |p: usize| {
         let v = spec.values(p)[0];
         v.as_float().or(v.as_integer().map(|i| i as f64))
     };
     let xs: Vec<f64> = stats.iter().map(|s| x_of(s.0)).collect::<Option<_>>()?;
-    let (x0, x1) = xs
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
-    let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
     // (name, metric index, the points of the series).
     let mut series: Vec<(String, usize, Vec<usize>)> = Vec::new();
     if spec.sweep.len() == 1 {
@@ -403,65 +418,43 @@ fn figure(spec: &Spec, stats: &[(usize, [f64; 8])]) -> Option<String> {
             }
         }
     }
-    let (w, h, m) = (640.0, 420.0, 60.0);
-    let px = |x: f64| m + (x - x0) / (x1 - x0) * (w - 2.0 * m);
-    let py = |y: f64| h - m - y.clamp(0.0, 1.0) * (h - 2.0 * m);
-    let colours = [
-        "steelblue",
-        "darkorange",
-        "seagreen",
-        "firebrick",
-        "purple",
-        "saddlebrown",
-    ];
-    let mut svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n<path d=\"M{m} {m} V{} H{}\" stroke=\"black\" fill=\"none\"/>\n",
-        h - m,
-        w - m
-    );
-    for k in 0..=4 {
-        let y = k as f64 / 4.0;
-        svg += &format!(
-            "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{y}</text>\n",
-            m - 6.0,
-            py(y) + 4.0
-        );
-        let x = x0 + (x1 - x0) * k as f64 / 4.0;
-        svg += &format!(
-            "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{x:.3}</text>\n",
-            px(x),
-            h - m + 18.0
-        );
-    }
-    svg += &format!(
-        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n",
-        w / 2.0,
-        h - 16.0,
-        spec.sweep[0].parameter
-    );
-    for (c, (name, k, points)) in series.iter().enumerate() {
-        let colour = colours[c % colours.len()];
-        let at = |i: usize, sign: f64| {
-            let st = &stats[i].1;
-            format!(
-                "{:.1},{:.1}",
-                px(xs[i]),
-                py(st[2 * k] + sign * st[2 * k + 1])
-            )
-        };
-        let upper: Vec<String> = points.iter().map(|&i| at(i, 1.0)).collect();
-        let lower: Vec<String> = points.iter().rev().map(|&i| at(i, -1.0)).collect();
-        let mean: Vec<String> = points.iter().map(|&i| at(i, 0.0)).collect();
-        svg += &format!(
-            "<polygon points=\"{} {}\" fill=\"{colour}\" fill-opacity=\"0.2\"/>\n<polyline points=\"{}\" stroke=\"{colour}\" fill=\"none\" stroke-width=\"2\"/>\n<text x=\"{}\" y=\"{}\" fill=\"{colour}\">{name}</text>\n",
-            upper.join(" "),
-            lower.join(" "),
-            mean.join(" "),
-            m + 10.0,
-            m + 14.0 + 16.0 * c as f64
-        );
-    }
-    Some(svg + "</svg>\n")
+    let band = |(name, k, points): (String, usize, Vec<usize>)| plot::Band {
+        name,
+        x: points.iter().map(|&i| xs[i]).collect(),
+        mean: points.iter().map(|&i| stats[i].1[2 * k]).collect(),
+        sd: points.iter().map(|&i| stats[i].1[2 * k + 1]).collect(),
+    };
+    Some(series.into_iter().map(band).collect())
+}
+
+/// The photons of run `r` of point `p` coloured by label, with the fitted trajectories (the
+/// paper's Fig. 5 and 6), simulated and extracted again from its seed.
+fn example(spec: &Spec, p: usize, r: usize) -> Result<String> {
+    let (sc, cfg) = spec.point(p).map_err(Error::new)?;
+    let sim = simulate(&Scenario {
+        seed: spec.run_seed(p, r),
+        ..sc
+    });
+    let ex = extract(&sim.photons, &cfg, &CpuVote)?;
+    let at: Vec<String> = spec
+        .sweep
+        .iter()
+        .zip(spec.values(p))
+        .map(|(s, v)| format!("{} = {v}", s.parameter))
+        .collect();
+    let title = format!("{}, run {r}: photons by label, fits", at.join(", "));
+    let axes = plot::Axes {
+        title: &title,
+        x: "t (s)",
+        y: "range",
+    };
+    plot::photons(
+        &axes,
+        &sim.photons.t,
+        &sim.photons.range,
+        &ex.labels,
+        &plot::curves(&ex.tracks),
+    )
 }
 
 /// `vbspc merge DIRS... --out DIR`: the parts of every shard folder into one study folder.

@@ -450,6 +450,28 @@ fn simulate_extract_score_round_trip_keeps_rows_and_columns() {
         o.status.success() && report.contains("F1") && report.contains("trajectory RMS error"),
         "{report}"
     );
+    // The labelled photons as a figure; an unknown figure format is an error naming the file.
+    let fig = d.join("fig.png");
+    let plot = |out: &Path| {
+        bin()
+            .args([
+                "plot",
+                &s(&labels),
+                "--trajectories",
+                &s(&traj),
+                "-o",
+                &s(out),
+            ])
+            .output()
+            .unwrap()
+    };
+    let o = plot(&fig);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read(&fig)
+        .unwrap()
+        .starts_with(b"\x89PNG\r\n\x1a\n"));
+    let o = plot(&d.join("fig.txt"));
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("fig.txt"));
     // The baselines write the same formats; O-C takes a TRAJ.json as its prediction.
     let vbspc_header = out.lines().next().unwrap().to_string();
     for extra in [
@@ -858,12 +880,41 @@ fn a_sharded_study_merges_to_the_unsharded_bytes_and_resumes() {
     args.extend(["--out".into(), merged.display().to_string()]);
     assert!(bin().args(&args).status().unwrap().success());
     let read = |dir: &Path, name: &str| std::fs::read(dir.join(name)).unwrap();
-    for name in ["runs.csv", "summary.csv"] {
+    for name in [
+        "runs.csv",
+        "summary.csv",
+        "summary.svg",
+        "summary.png",
+        "example.svg",
+        "example.png",
+    ] {
         assert_eq!(
             read(&whole, name),
             read(&merged, name),
             "{name} differs after merge"
         );
+    }
+    // The figures: SVG with the series named, PNG that decodes at the figure's size.
+    let svg = String::from_utf8(read(&whole, "summary.svg")).unwrap();
+    assert!(
+        svg.contains("F1, ps = 0.1") && svg.contains("F1, ps = 0.2"),
+        "{svg}"
+    );
+    assert!(String::from_utf8(read(&whole, "example.svg"))
+        .unwrap()
+        .contains("target 1"));
+    for name in ["summary.png", "example.png"] {
+        let png = read(&whole, name);
+        let decoder = png::Decoder::new(std::io::Cursor::new(png));
+        let mut reader = decoder.read_info().expect("a PNG");
+        let mut pixels = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut pixels).expect("PNG pixels");
+        assert_eq!((info.width, info.height), (720, 460), "{name}");
+        // Not blank: many distinct colours (lines, bands, text).
+        let mut colours: Vec<&[u8]> = pixels.chunks(4).collect();
+        colours.sort_unstable();
+        colours.dedup();
+        assert!(colours.len() > 50, "{name}: {} colours", colours.len());
     }
     let runs = String::from_utf8(read(&whole, "runs.csv")).unwrap();
     assert_eq!(runs.lines().count(), 1 + 4 * 3);
