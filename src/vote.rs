@@ -64,9 +64,17 @@ impl VoteParams {
     /// Velocity bin and curvature offset encoded in a rank.
     pub fn decode(&self, rank: u32) -> (u32, i32) {
         let k = rank % self.n_bins;
-        let o = (rank / self.n_bins) as i32;
-        let c = if o % 2 == 1 { -(o + 1) / 2 } else { o / 2 };
-        (k, c)
+        (k, VoteParams::offset(rank / self.n_bins))
+    }
+
+    /// The curvature offset of rank order `o`: the inverse of [`VoteParams::order`].
+    pub fn offset(o: u32) -> i32 {
+        let o = o as i32;
+        if o % 2 == 1 {
+            -(o + 1) / 2
+        } else {
+            o / 2
+        }
     }
 
     /// Rank order of a curvature offset: 0, -1, 1, -2, 2, ...
@@ -217,18 +225,36 @@ impl VoteBackend for CpuVote {
 /// stays outside). Where `half * bin_width > 2^16` that gap is too small and the integer path
 /// is used.
 ///
-/// Peak: the triangle sums of both sides are computed once, padded so that every curvature
-/// offset reads inside the array, and the scan visits curvature offsets in rank order, so a
-/// strict `>` keeps the smallest rank among equal scores.
+/// Peak: curvature offsets in rank order and bins in increasing order, so a strict `>` keeps
+/// the smallest rank among equal scores; over every bin (dense) or, when few bins got votes,
+/// only next to those (sparse: the rest score zero). The histogram is reset where it was
+/// touched, not cleared whole.
 pub struct FastAnchor {
     hist: Vec<u32>,
     /// `1 / (d * bin_width)` for `d` in `0..=half`.
     inv: Vec<f64>,
     tri: [Vec<u32>; 2],
+    /// The bins each side's votes touched (each once), so the histogram is reset and, for few
+    /// votes, scanned only there.
+    touched: [Vec<i32>; 2],
+    /// Sorted bins within one of a touched bin, per side (the sparse scan's candidates).
+    near: [Vec<i32>; 2],
+    /// The dense path leaves its votes in the histogram; the sparse one resets what it touched.
+    dirty: bool,
     exact: bool,
 }
 
 const BIAS: f64 = (1u64 << 24) as f64 + 1.0 / (1u64 << 20) as f64;
+
+/// The peak scan on its own: dense over every bin, or sparse over the touched bins' neighbours.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scan {
+    /// Sparse where the anchor has no more partners than bins: a window of few pairs a photon
+    /// then costs its pairs, not its bins.
+    Auto,
+    Dense,
+    Sparse,
+}
 
 impl FastAnchor {
     pub fn new(p: &VoteParams) -> FastAnchor {
@@ -240,32 +266,89 @@ impl FastAnchor {
                 .map(|d| 1.0 / (d.max(1) as f64 * p.bin_width as f64))
                 .collect(),
             tri: [vec![0; len], vec![0; len]],
+            touched: [Vec::new(), Vec::new()],
+            near: [Vec::new(), Vec::new()],
+            dirty: false,
             exact: p.half as u64 * p.bin_width as u64 <= 1 << 16,
         }
     }
 
     pub fn vote(&mut self, p: &VoteParams, input: &VoteInput, a: usize) -> (u32, u32) {
+        self.vote_with(p, input, a, Scan::Auto)
+    }
+
+    pub fn vote_with(
+        &mut self,
+        p: &VoteParams,
+        input: &VoteInput,
+        a: usize,
+        scan: Scan,
+    ) -> (u32, u32) {
         if !self.exact {
             anchor_histograms(p, input, a, &mut self.hist);
             return anchor_peak(p, &self.hist);
         }
+        let r = input.part[a];
+        // The partners bound the touched bins; decided first, the dense loop stays lean.
+        let few = ((r[1] - r[0]) + (r[3] - r[2])) as usize <= p.n_bins as usize;
+        let sparse = match scan {
+            Scan::Dense => false,
+            Scan::Sparse => true,
+            Scan::Auto => few,
+        };
+        if sparse {
+            if self.dirty {
+                self.hist.fill(0);
+                self.dirty = false;
+            }
+            self.histogram::<true>(p, input, a);
+            let best = self.sparse_peak(p);
+            let nb = p.n_bins as usize;
+            for side in 0..2 {
+                for &k in &self.touched[side] {
+                    self.hist[side * nb + k as usize] = 0;
+                }
+            }
+            best
+        } else {
+            self.hist.fill(0);
+            self.dirty = true;
+            self.histogram::<false>(p, input, a);
+            self.dense_peak(p)
+        }
+    }
+
+    /// Votes anchor `a`'s partners into the (clear) histogram; with `TRACK`, also lists the
+    /// bins touched.
+    fn histogram<const TRACK: bool>(&mut self, p: &VoteParams, input: &VoteInput, a: usize) {
         let nb = p.n_bins as usize;
-        self.hist.fill(0);
         let i = input.anchor[a] as usize;
         let (ti, yi) = (input.tq[i], input.yq[i]);
         let r = input.part[a];
         let (half, centre) = (p.half as i32, (nb / 2) as i32 - (1 << 24));
         for (side, lo, hi) in [(0, r[0], r[1]), (1, r[2], r[3])] {
             let h = &mut self.hist[side * nb..(side + 1) * nb];
+            let touched = &mut self.touched[side];
+            touched.clear();
             for j in lo as usize..hi as usize {
                 let dt = input.tq[j] - ti;
                 let n = (input.yq[j] - yi) * half * dt.signum();
                 let k = ((n as f64 * self.inv[dt.unsigned_abs() as usize] + BIAS) as i32) + centre;
                 if (k as u32) < nb as u32 {
+                    if TRACK && h[k as usize] == 0 {
+                        touched.push(k);
+                    }
                     h[k as usize] += 1;
                 }
             }
         }
+    }
+
+    /// The triangle sums of both sides computed once, padded so that every curvature offset
+    /// reads inside the array; offsets visited in rank order, so a strict `>` keeps the
+    /// smallest rank among equal scores.
+    fn dense_peak(&mut self, p: &VoteParams) -> (u32, u32) {
+        let nb = p.n_bins as usize;
         let pad = p.max_curv as usize + 1;
         for side in 0..2 {
             let h = &self.hist[side * nb..(side + 1) * nb];
@@ -285,17 +368,73 @@ impl FastAnchor {
             if best.0 == bound {
                 break;
             }
-            let c = if o % 2 == 1 {
-                -((o + 1) as i32) / 2
-            } else {
-                (o / 2) as i32
-            };
+            let c = VoteParams::offset(o);
             let before = &self.tri[0][(pad as i32 - c) as usize..];
             let after = &self.tri[1][(pad as i32 + c) as usize..];
             for k in 0..nb {
                 let s = before[k] + after[k];
                 if s > best.0 {
                     best = (s, o * p.n_bins + k as u32);
+                }
+            }
+        }
+        best
+    }
+
+    /// The same scan where only the bins next to a touched one can score: per offset, the two
+    /// sides' neighbourhoods (sorted once) merged in increasing bin order, so ranks still
+    /// increase; every other bin scores zero.
+    fn sparse_peak(&mut self, p: &VoteParams) -> (u32, u32) {
+        let nb = p.n_bins as i32;
+        for side in 0..2 {
+            self.touched[side].sort_unstable();
+            let near = &mut self.near[side];
+            near.clear();
+            for &t in &self.touched[side] {
+                for m in t - 1..=t + 1 {
+                    if near.last().is_none_or(|&l| l < m) {
+                        near.push(m);
+                    }
+                }
+            }
+        }
+        let hist = &self.hist;
+        let h = |side: usize, m: i32| {
+            if (0..nb).contains(&m) {
+                hist[side * nb as usize + m as usize]
+            } else {
+                0
+            }
+        };
+        let tri = |side: usize, m: i32| h(side, m - 1) + 2 * h(side, m) + h(side, m + 1);
+        let top = |side: usize| {
+            self.near[side]
+                .iter()
+                .map(|&m| tri(side, m))
+                .max()
+                .unwrap_or(0)
+        };
+        let bound = top(0) + top(1);
+        let mut best = (0u32, 0u32);
+        for o in 0..=2 * p.max_curv {
+            if best.0 == bound {
+                break;
+            }
+            // Bin k reads tri(0, k - c) and tri(1, k + c).
+            let c = VoteParams::offset(o);
+            let (a, b) = (&self.near[0], &self.near[1]);
+            let (mut i, mut j) = (0, 0);
+            while i < a.len() || j < b.len() {
+                let ka = a.get(i).map_or(i32::MAX, |&m| m + c);
+                let kb = b.get(j).map_or(i32::MAX, |&m| m - c);
+                let k = ka.min(kb);
+                i += (ka == k) as usize;
+                j += (kb == k) as usize;
+                if (0..nb).contains(&k) {
+                    let s = tri(0, k - c) + tri(1, k + c);
+                    if s > best.0 {
+                        best = (s, o * p.n_bins + k as u32);
+                    }
                 }
             }
         }
@@ -383,11 +522,14 @@ mod tests {
             let mut hist = vec![0; 2 * p.n_bins as usize];
             for a in 0..n {
                 anchor_histograms(&p, &input, a, &mut hist);
-                assert_eq!(
-                    fast.vote(&p, &input, a),
-                    anchor_peak(&p, &hist),
-                    "round {round}, anchor {a}, {p:?}"
-                );
+                let want = anchor_peak(&p, &hist);
+                for scan in [Scan::Auto, Scan::Dense, Scan::Sparse] {
+                    assert_eq!(
+                        fast.vote_with(&p, &input, a, scan),
+                        want,
+                        "round {round}, anchor {a}, {scan:?}, {p:?}"
+                    );
+                }
             }
         }
     }
