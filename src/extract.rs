@@ -6,7 +6,7 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 
 use crate::error::{Error, Result};
-use crate::fit::{fit_piecewise, Piecewise};
+use crate::fit::{fit_piecewise, Piecewise, STRONG_EVIDENCE};
 use crate::photons::Photons;
 use crate::stats::{band, ln_poisson_tail, mixture};
 use crate::vote::{
@@ -256,7 +256,7 @@ fn gate_track(t: &[f64], y: &[f64]) -> Option<Piecewise> {
     if bt.len() < 8 {
         return None;
     }
-    let g = fit_piecewise(&bt, &bm, None, 3, 5)?;
+    let g = fit_piecewise(&bt, &bm, None, (3, 5), 0.0)?;
     let (lo, hi) = bt
         .iter()
         .map(|&x| g.eval(x))
@@ -513,7 +513,7 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
 fn track_fit(pass: &Pass, members: &[usize], max_deg: usize) -> Option<Piecewise> {
     let t: Vec<f64> = members.iter().map(|&i| pass.t[i]).collect();
     let r: Vec<f64> = members.iter().map(|&i| pass.r[i]).collect();
-    fit_piecewise(&t, &r, None, max_deg, 2 * (max_deg + 2))
+    fit_piecewise(&t, &r, None, (max_deg, 2 * (max_deg + 2)), 0.0)
 }
 
 /// Is the track more than noise lines up by chance? Counted in a fixed band of twice the
@@ -688,6 +688,44 @@ fn drop_duplicates(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Conf
     });
 }
 
+/// The trajectory written out: each track refitted from the photons near it, weighted by their
+/// posterior probability of being signal (the mixture of the track's spread and the noise
+/// density, as in the growth), so the noise photons its band must admit pull the fit less, and
+/// each term of its degree needing strong evidence. The labels are drawn before, from the
+/// growth's fit.
+fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Config) {
+    for (_, track) in found.iter_mut() {
+        let (a, b) = track.fit.span();
+        let (lo, hi) = (
+            pass.t.partition_point(|&x| x < a),
+            pass.t.partition_point(|&x| x <= b),
+        );
+        for _ in 0..3 {
+            // Every photon within six spreads over the span: a signal photon the labels missed
+            // still counts, with its weight.
+            let near: Vec<usize> = (lo..hi)
+                .filter(|&i| (pass.r[i] - track.fit.eval(pass.t[i])).abs() <= 6.0 * track.sigma)
+                .collect();
+            let t: Vec<f64> = near.iter().map(|&i| pass.t[i]).collect();
+            let r: Vec<f64> = near.iter().map(|&i| pass.r[i]).collect();
+            let res: Vec<f64> = (0..t.len()).map(|k| r[k] - track.fit.eval(t[k])).collect();
+            let m = mixture(
+                &res,
+                None,
+                pass.pulses_in(a, b),
+                pass.rho,
+                track.sigma,
+                true,
+            );
+            let spec = (cfg.max_degree, 2 * (cfg.max_degree + 2));
+            match fit_piecewise(&t, &r, Some(&m.w), spec, STRONG_EVIDENCE) {
+                Some(fit) => track.fit = fit,
+                None => break,
+            }
+        }
+    }
+}
+
 /// Labels in input order: a photon inside two tracks' bands goes to the one it fits best, in
 /// units of that track's spread.
 fn labels(pass: &Pass, found: &[(Vec<usize>, Track)], n: usize) -> Vec<u32> {
@@ -830,8 +868,10 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         }
         drop_duplicates(&pass, &mut found, cfg);
     }
+    let labels = labels(&pass, &found, photons.len());
+    polish(&pass, &mut found, cfg);
     Ok(Extraction {
-        labels: labels(&pass, &found, photons.len()),
+        labels,
         tracks: found.into_iter().map(|(_, t)| t).collect(),
         window,
         timings,

@@ -137,11 +137,28 @@ pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize) -> Option<F
     })
 }
 
-/// The degree in `0..=max_deg` with the smallest BIC.
-pub fn fit_bic(t: &[f64], r: &[f64], w: Option<&[f64]>, max_deg: usize) -> Option<Fit> {
-    (0..=max_deg)
-        .filter_map(|d| fit_poly(t, r, w, d))
-        .min_by(|a, b| a.bic().total_cmp(&b.bic()))
+/// "Strong" evidence on Kass and Raftery's scale, for [`fit_bic`]'s `evidence`: smallest-BIC
+/// alone takes a chance term now and then (on the acceptance mirror's -20 dB quadratic, a cubic
+/// even from the true photons alone), and a spurious term costs the ends of a trajectory most.
+/// Growth keeps 0 (the smallest BIC): its fits must follow a track into the unknown.
+pub const STRONG_EVIDENCE: f64 = 6.0;
+
+/// The lowest degree in `0..=max_deg` that no higher degree beats by `evidence` in BIC (0: the
+/// smallest BIC).
+pub fn fit_bic(
+    t: &[f64],
+    r: &[f64],
+    w: Option<&[f64]>,
+    max_deg: usize,
+    evidence: f64,
+) -> Option<Fit> {
+    let mut best: Option<Fit> = None;
+    for fit in (0..=max_deg).filter_map(|d| fit_poly(t, r, w, d)) {
+        if best.as_ref().is_none_or(|b| fit.bic() < b.bic() - evidence) {
+            best = Some(fit);
+        }
+    }
+    best
 }
 
 /// One piece of a piecewise fit, valid on `[t_start, t_end]`.
@@ -201,17 +218,29 @@ pub fn fit_piecewise(
     t: &[f64],
     r: &[f64],
     w: Option<&[f64]>,
-    max_deg: usize,
-    min_n: usize,
+    (max_deg, min_n): (usize, usize),
+    evidence: f64,
 ) -> Option<Piecewise> {
     let mut segments = Vec::new();
-    split(t, r, w, (max_deg, min_n.max(max_deg + 2)), &mut segments);
+    split(
+        t,
+        r,
+        w,
+        (max_deg, min_n.max(max_deg + 2), evidence),
+        &mut segments,
+    );
     (!segments.is_empty()).then_some(Piecewise { segments })
 }
 
-fn split(t: &[f64], r: &[f64], w: Option<&[f64]>, spec: (usize, usize), out: &mut Vec<Segment>) {
-    let (max_deg, min_n) = spec;
-    let Some(fit) = fit_bic(t, r, w, max_deg) else {
+fn split(
+    t: &[f64],
+    r: &[f64],
+    w: Option<&[f64]>,
+    spec: (usize, usize, f64),
+    out: &mut Vec<Segment>,
+) {
+    let (max_deg, min_n, evidence) = spec;
+    let Some(fit) = fit_bic(t, r, w, max_deg, evidence) else {
         return;
     };
     let n = t.len();
@@ -270,7 +299,7 @@ mod tests {
             .enumerate()
             .map(|(k, &x)| 14.0 - 0.3 * x + 0.012 * x * x + noise(k))
             .collect();
-        let f = fit_bic(&t, &r, None, 3).unwrap();
+        let f = fit_bic(&t, &r, None, 3, 0.0).unwrap();
         assert_eq!(f.poly.degree(), 2);
     }
 
@@ -278,7 +307,7 @@ mod tests {
     fn a_long_curve_is_split_into_adequate_segments() {
         let t: Vec<f64> = (0..3000).map(|k| k as f64 * 0.2).collect();
         let r: Vec<f64> = t.iter().map(|&x| 6e6 * (x / 300.0).cos()).collect();
-        let p = fit_piecewise(&t, &r, None, 3, 20).unwrap();
+        let p = fit_piecewise(&t, &r, None, (3, 20), 0.0).unwrap();
         assert!(p.segments.len() > 1);
         let worst = t
             .iter()
