@@ -5,6 +5,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
+use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -72,24 +73,57 @@ fn err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String
     e.to_string()
 }
 
+type Chart<'a, X, Y> = ChartContext<'a, SVGBackend<'a>, Cartesian2d<X, Y>>;
+
+/// The figures' frame: title, margins and room for the axis labels.
+fn frame<'a, 'b>(
+    root: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    title: &str,
+) -> ChartBuilder<'a, 'b, SVGBackend<'b>> {
+    let mut b = ChartBuilder::on(root);
+    b.caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60);
+    b
+}
+
+/// Bold grid lines only, and the axes' names.
+fn mesh<X, Y>(chart: &mut Chart<X, Y>, x: &str, y: &str) -> std::result::Result<(), String>
+where
+    X: Ranged + ValueFormatter<X::ValueType>,
+    Y: Ranged + ValueFormatter<Y::ValueType>,
+{
+    chart
+        .configure_mesh()
+        .light_line_style(WHITE)
+        .x_desc(x)
+        .y_desc(y)
+        .draw()
+        .map_err(err)
+}
+
+fn legend<X: Ranged, Y: Ranged>(
+    chart: &mut Chart<X, Y>,
+    at: SeriesLabelPosition,
+) -> std::result::Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(at)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)
+}
+
 /// Means with +-1 sigma bands against x (the paper's Fig. 8), y on [0, 1].
 pub fn bands(axes: &Axes, series: &[Band]) -> Result<String> {
     let (x0, x1) = span(series.iter().flat_map(|s| s.x.iter().copied()));
     svg(|root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(axes.title, ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
+        let mut chart = frame(root, axes.title)
             .build_cartesian_2d(x0..x1, 0.0..1.0)
             .map_err(err)?;
-        chart
-            .configure_mesh()
-            .light_line_style(WHITE)
-            .x_desc(axes.x)
-            .y_desc(axes.y)
-            .draw()
-            .map_err(err)?;
+        mesh(&mut chart, axes.x, axes.y)?;
         for (k, s) in series.iter().enumerate() {
             let c = colour(k);
             let at = |i: usize, sign: f64| (s.x[i], (s.mean[i] + sign * s.sd[i]).clamp(0.0, 1.0));
@@ -111,13 +145,7 @@ pub fn bands(axes: &Axes, series: &[Band]) -> Result<String> {
                     PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)
     })
 }
 
@@ -132,11 +160,7 @@ pub fn loglog(axes: &Axes, points: &[(f64, f64)], slope: f64) -> Result<String> 
     let (x0, x1) = decade(span(points.iter().map(|p| p.0)));
     let (y0, y1) = decade(span(points.iter().map(|p| p.1)));
     svg(|root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(axes.title, ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
+        let mut chart = frame(root, axes.title)
             .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
             .map_err(err)?;
         chart
@@ -205,20 +229,10 @@ pub fn photons(
         format!("{} - {r0:.0} m", axes.y)
     };
     svg(|root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(axes.title, ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
+        let mut chart = frame(root, axes.title)
             .build_cartesian_2d(t0..t1, y0..y1)
             .map_err(err)?;
-        chart
-            .configure_mesh()
-            .light_line_style(WHITE)
-            .x_desc(axes.x)
-            .y_desc(y_name.as_str())
-            .draw()
-            .map_err(err)?;
+        mesh(&mut chart, axes.x, &y_name)?;
         let grey = RGBColor(170, 170, 170);
         chart
             .draw_series(
@@ -250,13 +264,7 @@ pub fn photons(
                 ))
                 .map_err(err)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)
+        legend(&mut chart, SeriesLabelPosition::UpperRight)
     })
 }
 
