@@ -25,6 +25,7 @@ pub mod output;
 pub mod photons;
 pub mod plot;
 pub mod score;
+pub mod shared;
 pub mod sim;
 pub mod stats;
 pub mod study;

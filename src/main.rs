@@ -159,6 +159,13 @@ enum Command {
         /// Run only the i-th of N deterministic slices of the runs.
         #[arg(long, default_value = "0/1")]
         shard: String,
+        /// cpu: the runs of a point in parallel on the CPU; gpu: up to 16 runs of a point in
+        /// each GPU dispatch; auto: the GPU where there is one. The files are the same.
+        #[arg(long, value_enum, default_value_t = Choice::Cpu)]
+        backend: Choice,
+        /// Prefer the GPU adapter whose name contains this (case-insensitive).
+        #[arg(long)]
+        adapter: Option<String>,
     },
     /// Joins the folders of a sharded study into exactly what one unsharded run writes.
     Merge {
@@ -663,6 +670,8 @@ fn run(cli: Cli) -> Result<()> {
             builtin,
             out,
             shard,
+            backend,
+            adapter,
         } => {
             let (text, path) = match (&spec, &builtin) {
                 (Some(p), None) => (
@@ -670,16 +679,7 @@ fn run(cli: Cli) -> Result<()> {
                     p.clone(),
                 ),
                 (None, Some(name)) => {
-                    let text = study::BUILTIN
-                        .iter()
-                        .find(|(n, _)| n == name)
-                        .map(|(_, t)| t.to_string())
-                        .ok_or_else(|| {
-                            Error::new(format!(
-                                "no built-in study '{name}'; there are fig8a, fig8b"
-                            ))
-                        })?;
-                    (text, PathBuf::from(name))
+                    (study::Spec::builtin(name)?.to_string(), PathBuf::from(name))
                 }
                 _ => {
                     return Err(Error::new(
@@ -690,7 +690,11 @@ fn run(cli: Cli) -> Result<()> {
             let s = study::Spec::parse(&path, &text)?;
             let shard = study::Shard::parse(&shard).map_err(Error::new)?;
             let clock = std::time::Instant::now();
-            let done = study::run(&s, &text, &out, shard, true)?;
+            let gpu = match backend {
+                Choice::Cpu => None,
+                choice => Some(backend::select(choice, adapter.as_deref(), notice)?),
+            };
+            let done = study::run(&s, &text, &out, shard, true, gpu.as_deref())?;
             eprintln!(
                 "{} point(s) x {} run(s), shard {}/{}: {done} point part(s) run in {:.1} s, the rest already complete; {}",
                 s.points(),

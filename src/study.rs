@@ -22,8 +22,9 @@ use crate::extract::{extract, Config};
 use crate::output::write_atomically;
 use crate::plot;
 use crate::score::classify;
+use crate::shared::Shared;
 use crate::sim::{simulate, Scenario};
-use crate::vote::CpuVote;
+use crate::vote::{CpuVote, VoteBackend};
 
 /// A study as read from its TOML file.
 #[derive(Clone, Debug, Deserialize)]
@@ -211,8 +212,51 @@ impl Shard {
     }
 }
 
-/// Runs this shard's runs of `spec` into `out`, skipping complete parts, then assembles.
-pub fn run(spec: &Spec, text: &str, out: &Path, shard: Shard, progress: bool) -> Result<usize> {
+/// Runs of a point that share one GPU dispatch: bounded so that their joined input stays well
+/// inside a device's storage-buffer limit (128 MiB on lavapipe) for passes of 10^5 photons.
+const SHARED: usize = 16;
+
+/// One run: simulate, extract, score; its runs.csv and times.csv rows.
+fn one_run(
+    spec: &Spec,
+    p: usize,
+    r: usize,
+    sc: &Scenario,
+    cfg: &Config,
+    backend: &dyn VoteBackend,
+) -> Result<(String, String)> {
+    let seed = spec.run_seed(p, r);
+    let sim = simulate(&Scenario { seed, ..sc.clone() });
+    let clock = Instant::now();
+    let ex = extract(&sim.photons, cfg, backend)?;
+    let ms = clock.elapsed().as_secs_f64() * 1e3;
+    let s = classify(&sim.truth, &ex.labels);
+    let m = |v: f64| if v.is_nan() { 0.0 } else { v };
+    Ok((
+        format!(
+            "{p},{},{r},{seed},{},{:.6},{:.6},{:.6},{:.6}",
+            spec.label(p),
+            sim.photons.len(),
+            m(s.recall),
+            m(s.precision),
+            m(s.accuracy),
+            m(s.f1)
+        ),
+        format!("{p},{r},{ms:.3}"),
+    ))
+}
+
+/// Runs this shard's runs of `spec` into `out`, skipping complete parts, then assembles. With a
+/// `gpu` backend the runs of a point share its dispatches (`shared`); else the CPU runs them
+/// in parallel. The votes are identical either way, so are the files.
+pub fn run(
+    spec: &Spec,
+    text: &str,
+    out: &Path,
+    shard: Shard,
+    progress: bool,
+    gpu: Option<&dyn VoteBackend>,
+) -> Result<usize> {
     let parts = out.join("parts");
     let spec_path = out.join("spec.toml");
     if std::fs::read_to_string(&spec_path).is_ok_and(|t| t != text) {
@@ -242,31 +286,37 @@ pub fn run(spec: &Spec, text: &str, out: &Path, shard: Shard, progress: bool) ->
     for &p in &todo {
         let (sc, cfg) = spec.point(p).map_err(Error::new)?;
         let runs: Vec<usize> = (0..spec.runs).filter(|&r| shard.owns(spec, p, r)).collect();
-        let rows: Vec<Result<(String, String)>> = runs
-            .par_iter()
-            .map(|&r| {
-                let seed = spec.run_seed(p, r);
-                let sim = simulate(&Scenario { seed, ..sc.clone() });
-                let clock = Instant::now();
-                let ex = extract(&sim.photons, &cfg, &CpuVote)?;
-                let ms = clock.elapsed().as_secs_f64() * 1e3;
-                let s = classify(&sim.truth, &ex.labels);
-                let m = |v: f64| if v.is_nan() { 0.0 } else { v };
-                bar.inc(1);
-                Ok((
-                    format!(
-                        "{p},{},{r},{seed},{},{:.6},{:.6},{:.6},{:.6}",
-                        spec.label(p),
-                        sim.photons.len(),
-                        m(s.recall),
-                        m(s.precision),
-                        m(s.accuracy),
-                        m(s.f1)
-                    ),
-                    format!("{p},{r},{ms:.3}"),
-                ))
-            })
-            .collect();
+        let one = |r: usize, backend: &dyn VoteBackend| {
+            let row = one_run(spec, p, r, &sc, &cfg, backend);
+            bar.inc(1);
+            row
+        };
+        let rows: Vec<Result<(String, String)>> = match gpu {
+            // The CPU runs them in parallel; a GPU takes up to SHARED runs in each dispatch.
+            None => runs.par_iter().map(|&r| one(r, &CpuVote)).collect(),
+            Some(gpu) => runs
+                .chunks(SHARED)
+                .flat_map(|chunk| {
+                    let shared = Shared::new(gpu, chunk.len());
+                    std::thread::scope(|scope| {
+                        let handles: Vec<_> = chunk
+                            .iter()
+                            .map(|&r| {
+                                let (shared, one) = (&shared, &one);
+                                scope.spawn(move || {
+                                    let _member = shared.member();
+                                    one(r, shared)
+                                })
+                            })
+                            .collect();
+                        handles
+                            .into_iter()
+                            .map(|h| h.join().expect("a study run panicked"))
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect(),
+        };
         let rows: Vec<(String, String)> = rows.into_iter().collect::<Result<_>>()?;
         let body: String = rows.iter().map(|(a, b)| format!("{a}|{b}\n")).collect();
         write_atomically(&part_path(&parts, p, shard), |w| {

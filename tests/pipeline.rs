@@ -916,6 +916,28 @@ fn a_sharded_study_merges_to_the_unsharded_bytes_and_resumes() {
         colours.dedup();
         assert!(colours.len() > 50, "{name}: {} colours", colours.len());
     }
+    // On a GPU the runs of a point share dispatches; the votes, so the files, are the same.
+    if gpu().is_some() {
+        let on_gpu = d.join("gpu");
+        let o = bin()
+            .args([
+                "study",
+                spec.to_str().unwrap(),
+                "--out",
+                on_gpu.to_str().unwrap(),
+            ])
+            .args(["--backend", "gpu"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        for name in ["runs.csv", "summary.csv", "summary.png"] {
+            assert_eq!(
+                read(&whole, name),
+                read(&on_gpu, name),
+                "{name} differs on the GPU"
+            );
+        }
+    }
     let runs = String::from_utf8(read(&whole, "runs.csv")).unwrap();
     assert_eq!(runs.lines().count(), 1 + 4 * 3);
     assert!(runs.starts_with("point,window,ps,run,seed,photons,recall,precision,accuracy,f1\n"));
