@@ -688,6 +688,18 @@ fn drop_duplicates(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Conf
     });
 }
 
+/// Every method's last step: the labels from the growth's fits, then the polished trajectories.
+fn conclude(
+    pass: &Pass,
+    mut found: Vec<(Vec<usize>, Track)>,
+    n: usize,
+    cfg: &Config,
+) -> (Vec<u32>, Vec<Track>) {
+    let labels = labels(pass, &found, n);
+    polish(pass, &mut found, cfg);
+    (labels, found.into_iter().map(|(_, t)| t).collect())
+}
+
 /// The trajectory written out: each track refitted from the photons near it, weighted by their
 /// posterior probability of being signal (the mixture of the track's spread and the noise
 /// density, as in the growth), so the noise photons its band must admit pull the fit less, and
@@ -784,9 +796,10 @@ pub(crate) fn extract_seeded(
     let mut found = Vec::new();
     adopt(&pass, seeds, w, cfg, &mut found);
     timings.push(("cluster+fit", clock.elapsed().as_secs_f64()));
+    let (labels, tracks) = conclude(&pass, found, photons.len(), cfg);
     Ok(Extraction {
-        labels: labels(&pass, &found, photons.len()),
-        tracks: found.into_iter().map(|(_, t)| t).collect(),
+        labels,
+        tracks,
         timings,
         ..Default::default()
     })
@@ -868,11 +881,10 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         }
         drop_duplicates(&pass, &mut found, cfg);
     }
-    let labels = labels(&pass, &found, photons.len());
-    polish(&pass, &mut found, cfg);
+    let (labels, tracks) = conclude(&pass, found, photons.len(), cfg);
     Ok(Extraction {
         labels,
-        tracks: found.into_iter().map(|(_, t)| t).collect(),
+        tracks,
         window,
         timings,
         notes,
