@@ -51,8 +51,8 @@ enum Command {
         /// Count malformed CRD records as warnings instead of failing.
         #[arg(long)]
         lenient: bool,
-        /// A photon table with more photons than this is extracted in time blocks of this size
-        /// (memory stays bounded; it must then be in time order); tracks keep their ids across blocks.
+        /// Photons per time block: a table of more than 1.5 blocks is streamed and extracted block
+        /// by block (memory stays bounded; it must then be in time order); tracks keep their ids.
         #[arg(long, default_value_t = vbspc::blocks::BLOCK)]
         block_photons: usize,
         /// Print stage times.
