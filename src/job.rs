@@ -45,15 +45,6 @@ pub struct Reading {
     pub block: usize,
 }
 
-impl Default for Reading {
-    fn default() -> Self {
-        Reading {
-            lenient: false,
-            block: blocks::BLOCK,
-        }
-    }
-}
-
 /// Extracts every pass of `input` (`-`: a photon table on standard input) and writes `out`.
 /// Target ids run on across passes.
 pub fn extract_file(
