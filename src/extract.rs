@@ -6,7 +6,7 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 
 use crate::error::{Error, Result};
-use crate::fit::{fit_piecewise, Piecewise, STRONG_EVIDENCE};
+use crate::fit::{fit_piecewise, in_range_model, Model, Piecewise, STRONG_EVIDENCE};
 use crate::photons::Photons;
 use crate::stats::{band, ln_poisson_tail, mixture};
 use crate::vote::{
@@ -99,6 +99,9 @@ pub(crate) struct Pass {
     pub rho: f64,
     pub y_lo: f64,
     pub y_hi: f64,
+    /// Ranges of a space object from its station (all beyond `ORBITAL_RANGE`): the squared
+    /// model (see `fit`) then describes its tracks.
+    pub orbital: bool,
 }
 
 impl Pass {
@@ -126,7 +129,9 @@ impl Pass {
         let (y_lo, y_hi) = y
             .iter()
             .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+        let orbital = r.iter().all(|&x| x >= ORBITAL_RANGE);
         let mut pass = Pass {
+            orbital,
             idx,
             t,
             r,
@@ -157,6 +162,15 @@ impl Pass {
             .min(self.duration().max(self.period))
     }
 
+    /// The polynomials a track's growth may fit, degrees up to `max` by the smallest BIC: the
+    /// squared model too where the pass is orbital.
+    pub fn model(&self, max: usize) -> Model {
+        Model {
+            squared: self.orbital,
+            ..Model::upto(max)
+        }
+    }
+
     /// Pulses fired over `[a, b]`, counting those that saw no photon.
     pub fn pulses_in(&self, a: f64, b: f64) -> f64 {
         (b - a) / self.period + 1.0
@@ -177,6 +191,11 @@ impl Pass {
         inside / (self.pulses_in(self.t[0], self.t[self.len() - 1]) * width)
     }
 }
+
+/// The nearest a space object's range can be (m): no orbit lies below about 100 km. A smaller
+/// range is measured from somewhere else (a gate's start, a simulation's origin), where the
+/// squared model means nothing.
+const ORBITAL_RANGE: f64 = 1e5;
 
 /// The firing period: the typical spacing of consecutive epochs that are one period apart.
 fn pulse_period(epochs: &[f64]) -> f64 {
@@ -256,7 +275,7 @@ fn gate_track(t: &[f64], y: &[f64]) -> Option<Piecewise> {
     if bt.len() < 8 {
         return None;
     }
-    let g = fit_piecewise(&bt, &bm, None, (3, 5), 0.0)?;
+    let g = fit_piecewise(&bt, &bm, None, Model::upto(3), 5)?;
     let (lo, hi) = bt
         .iter()
         .map(|&x| g.eval(x))
@@ -440,15 +459,32 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
         // A short stretch of track cannot tell a cubic from noise: allow one more degree for
         // each fourfold growth of the span beyond the window.
         let max_deg = (2 + ((b - a) / (4.0 * w)).max(1.0).log(4.0) as usize).min(cfg.max_degree);
-        let fit = track_fit(pass, &members, max_deg)?;
+        let fit = track_fit(pass, &members, pass.model(max_deg))?;
         // Reach past the ends far enough to bridge the gaps between signal photons (six mean
         // gaps: one gap in 400 is longer), but never further than half the span supports.
         // A longer reach bridges more gaps but lets extrapolations pick up noise tracks.
         let gap = pass.period / rate.max(1e-6);
         let reach = (2.0 * w).max((6.0 * gap).min(0.5 * (b - a)));
-        let (lo_t, hi_t) = ((a - reach).max(t_first), (b + reach).min(t_last));
-        let lo = pass.t.partition_point(|&x| x < lo_t);
-        let hi = pass.t.partition_point(|&x| x <= hi_t);
+        let mut lo = pass.t.partition_point(|&x| x < a - reach);
+        let mut hi = pass.t.partition_point(|&x| x <= b + reach);
+        // Where noise is sparse (a station's well-gated data) a longer gap is bridged, as far as
+        // half the span: on to the farthest photon whose candidate band, from the end out to
+        // it, holds less than one noise photon by chance.
+        let chance = |t: f64, end: f64| {
+            let widen = (1.0 + fit.segment(t).fit.poly.leverage(t)).sqrt();
+            pass.rho * 12.0 * sigma * widen * pass.pulses_in(t.min(end), t.max(end))
+        };
+        let most = 0.5 * (b - a);
+        while lo > 0 && pass.t[lo - 1] >= a - most && chance(pass.t[lo - 1], a) < 1.0 {
+            lo -= 1;
+        }
+        while hi < pass.len() && pass.t[hi] <= b + most && chance(pass.t[hi], b) < 1.0 {
+            hi += 1;
+        }
+        let (lo_t, hi_t) = (
+            pass.t[lo].min(a - reach).max(t_first),
+            pass.t[hi - 1].max(b + reach).min(t_last),
+        );
         let (mut cand, mut res, mut scale) = (Vec::new(), Vec::new(), Vec::new());
         for i in lo..hi {
             let seg = fit.segment(pass.t[i]);
@@ -470,12 +506,30 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
             sigma,
             free,
         );
-        let next: Vec<usize> = cand
+        let mut next: Vec<usize> = cand
             .iter()
             .zip(&m.w)
             .filter(|(_, &wi)| wi >= 0.5)
             .map(|(&i, _)| i)
             .collect();
+        // What only the extension reached must stand on its own: more photons beyond the
+        // regular reach than the extension's chance photons would give at the false-alarm
+        // probability (a lone photon across a long gap is as likely noise).
+        let alone = |far: &[usize], end: f64| {
+            // The chance grows outwards: the farthest photon (either end of `far`) bounds it.
+            far.first().is_some_and(|&i| {
+                let mu = chance(pass.t[i], end).max(chance(pass.t[far[far.len() - 1]], end));
+                ln_poisson_tail(far.len() as u64, mu) >= cfg.false_alarm.ln()
+            })
+        };
+        let k = next.partition_point(|&i| pass.t[i] < a - reach);
+        if alone(&next[..k], a) {
+            next.drain(..k);
+        }
+        let k = next.partition_point(|&i| pass.t[i] <= b + reach);
+        if alone(&next[k..], b) {
+            next.truncate(k);
+        }
         if next.len() < cfg.max_degree + 2 {
             return None;
         }
@@ -490,7 +544,7 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
             free_steps += 1;
         }
         if free && (settled || free_steps > 8) && !grew {
-            let fit = track_fit(pass, &members, cfg.max_degree)?;
+            let fit = track_fit(pass, &members, pass.model(cfg.max_degree))?;
             let half_band = band(m.sigma, m.p, pass.rho)
                 .unwrap_or(0.0)
                 .min(6.0 * m.sigma);
@@ -510,10 +564,10 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
 }
 
 /// The trajectory through a track's photons: piecewise, degree by BIC, in absolute range.
-fn track_fit(pass: &Pass, members: &[usize], max_deg: usize) -> Option<Piecewise> {
+fn track_fit(pass: &Pass, members: &[usize], model: Model) -> Option<Piecewise> {
     let t: Vec<f64> = members.iter().map(|&i| pass.t[i]).collect();
     let r: Vec<f64> = members.iter().map(|&i| pass.r[i]).collect();
-    fit_piecewise(&t, &r, None, (max_deg, 2 * (max_deg + 2)), 0.0)
+    fit_piecewise(&t, &r, None, model, 2 * (model.max + 2))
 }
 
 /// Is the track more than noise lines up by chance? Counted in a fixed band of twice the
@@ -561,7 +615,7 @@ fn merge_fragments(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cf
                 let mut union: Vec<usize> = found[a].0.iter().chain(&found[b].0).copied().collect();
                 union.sort_unstable();
                 union.dedup();
-                let Some(joint) = track_fit(pass, &union, cfg.max_degree) else {
+                let Some(joint) = track_fit(pass, &union, pass.model(cfg.max_degree)) else {
                     continue;
                 };
                 let alone = rms(pass, &found[a].0, &found[a].1.fit).max(rms(
@@ -706,11 +760,23 @@ fn conclude(
 /// each term of its degree needing strong evidence. The labels are drawn before, from the
 /// growth's fit.
 fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Config) {
-    for (_, track) in found.iter_mut() {
+    let model = Model {
+        squared: pass.orbital,
+        free: 0,
+        evidence: STRONG_EVIDENCE,
+        ..Model::upto(cfg.max_degree)
+    };
+    for (members, track) in found.iter_mut() {
         let (a, b) = track.fit.span();
         let (lo, hi) = (
             pass.t.partition_point(|&x| x < a),
             pass.t.partition_point(|&x| x <= b),
+        );
+        // The photons the trajectory was last fitted to, and their weights.
+        let mut fitted = (
+            members.iter().map(|&i| pass.t[i]).collect::<Vec<f64>>(),
+            members.iter().map(|&i| pass.r[i]).collect::<Vec<f64>>(),
+            vec![1.0; members.len()],
         );
         for _ in 0..3 {
             // Every photon within six spreads over the span: a signal photon the labels missed
@@ -729,12 +795,16 @@ fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Config) {
                 track.sigma,
                 true,
             );
-            let spec = (cfg.max_degree, 2 * (cfg.max_degree + 2));
-            match fit_piecewise(&t, &r, Some(&m.w), spec, STRONG_EVIDENCE) {
-                Some(fit) => track.fit = fit,
+            match fit_piecewise(&t, &r, Some(&m.w), model, 2 * (cfg.max_degree + 2)) {
+                Some(fit) => {
+                    track.fit = fit;
+                    fitted = (t, r, m.w);
+                }
                 None => break,
             }
         }
+        let (t, r, w) = &fitted;
+        track.fit = in_range_model(&track.fit, (t, r, w), cfg.max_degree);
     }
 }
 

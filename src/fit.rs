@@ -3,11 +3,17 @@
 //!
 //! Times are shifted to the segment's centre and scaled to [-1, 1], ranges shifted by their
 //! weighted mean, so a cubic over minutes at lunar range keeps its millimetres in f64.
+//!
+//! A range measured from a station is the length of a relative position that moves almost
+//! polynomially, so its square is close to a polynomial where the range itself is not (a LEO pass
+//! near closest approach). The squared model fits `u = (R^2 - r0^2) / (2 r0)` (metres, about
+//! `R - r0`) and evaluates `R = sqrt(r0^2 + 2 r0 u)`; growth lets BIC pick it per segment.
 
 use nalgebra::{DMatrix, DVector};
 
-/// A polynomial in scaled time `x = (t - t0) / scale`, range `r0 + sum c_i x^i`, with the
-/// covariance of its coefficients per unit variance (for prediction bands).
+/// A polynomial `u = sum c_i x^i` in scaled time `x = (t - t0) / scale`, with the covariance of
+/// its coefficients per unit variance (for prediction bands): range `r0 + u`, or in the squared
+/// model (see the module doc) `sqrt(r0^2 + 2 r0 u)`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Poly {
     pub t0: f64,
@@ -16,16 +22,35 @@ pub struct Poly {
     pub c: Vec<f64>,
     /// (X^T W X)^-1, row-major, `c.len()^2` entries.
     pub cov: Vec<f64>,
+    pub squared: bool,
 }
 
 impl Poly {
-    pub fn eval(&self, t: f64) -> f64 {
+    fn u(&self, t: f64) -> f64 {
         let x = (t - self.t0) / self.scale;
-        self.r0 + self.c.iter().rev().fold(0.0, |acc, &a| acc * x + a)
+        self.c.iter().rev().fold(0.0, |acc, &a| acc * x + a)
+    }
+
+    /// `sqrt(1 + 2 u / r0)` = R / r0 in the squared model (1 otherwise); never below a
+    /// millionth, where an extrapolation would pass through the station.
+    fn stretch(&self, u: f64) -> f64 {
+        if self.squared {
+            (1.0 + 2.0 * u / self.r0).max(1e-12).sqrt()
+        } else {
+            1.0
+        }
+    }
+
+    pub fn eval(&self, t: f64) -> f64 {
+        let u = self.u(t);
+        // r0 + 2u / (1 + sqrt(1 + 2u / r0)) is sqrt(r0^2 + 2 r0 u) without the cancellation.
+        self.r0 + 2.0 * u / (1.0 + self.stretch(u))
     }
 
     /// Variance of the fitted value at `t`, per unit noise variance.
     pub fn leverage(&self, t: f64) -> f64 {
+        // dR/du = r0 / R carries the squared model's variance over to the range.
+        let slope = 1.0 / self.stretch(self.u(t));
         let x = (t - self.t0) / self.scale;
         let n = self.c.len();
         let phi: Vec<f64> = (0..n).map(|i| x.powi(i as i32)).collect();
@@ -35,11 +60,13 @@ impl Poly {
                 v += phi[i] * self.cov[i * n + j] * phi[j];
             }
         }
-        v.max(0.0)
+        v.max(0.0) * slope * slope
     }
 
-    /// Coefficients of `R(t) = sum a_i (t - t0)^i` in SI units.
+    /// Coefficients of `R(t) = sum a_i (t - t0)^i` in SI units; the range model only (the
+    /// written trajectories are fitted in it).
     pub fn si_coeffs(&self) -> Vec<f64> {
+        debug_assert!(!self.squared);
         let mut a: Vec<f64> = self
             .c
             .iter()
@@ -81,13 +108,14 @@ impl Fit {
     }
 }
 
-/// Weighted least squares of degree `deg`; `None` when there are too few points or the
-/// normal matrix is singular (all points at one epoch).
-pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize) -> Option<Fit> {
+/// Weighted least squares of degree `deg`, of the range or (`squared`) of the squared model;
+/// `None` when there are too few points, the normal matrix is singular (all points at one
+/// epoch) or, for the squared model, a range is not positive. `rss` is in range units for both.
+pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize, squared: bool) -> Option<Fit> {
     let n = t.len();
     let wt = |i: usize| w.map_or(1.0, |w| w[i]);
     let w_sum: f64 = (0..n).map(wt).sum();
-    if n <= deg || w_sum <= deg as f64 {
+    if n <= deg || w_sum <= deg as f64 || (squared && r.iter().any(|&x| x <= 0.0)) {
         return None;
     }
     let (tmin, tmax) = t
@@ -96,19 +124,35 @@ pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize) -> Option<F
     let t0 = 0.5 * (tmin + tmax);
     let scale = (0.5 * (tmax - tmin)).max(1e-9);
     let r0 = (0..n).map(|i| wt(i) * r[i]).sum::<f64>() / w_sum;
+    // The squared model's u has the spread of the range times R / r0: weights (r0 / R)^2 keep
+    // every photon's say.
+    let target = |i: usize| {
+        if squared {
+            (r[i] - r0) * (r[i] + r0) / (2.0 * r0)
+        } else {
+            r[i] - r0
+        }
+    };
+    let weight = |i: usize| {
+        if squared {
+            wt(i) * (r0 / r[i]).powi(2)
+        } else {
+            wt(i)
+        }
+    };
     let m = deg + 1;
     let mut ata = DMatrix::<f64>::zeros(m, m);
     let mut atb = DVector::<f64>::zeros(m);
     let mut phi = vec![0.0; m];
-    for i in 0..n {
-        let x = (t[i] - t0) / scale;
-        let wi = wt(i);
+    for (i, &ti) in t.iter().enumerate() {
+        let x = (ti - t0) / scale;
+        let (u, wi) = (target(i), weight(i));
         phi[0] = 1.0;
         for k in 1..m {
             phi[k] = phi[k - 1] * x;
         }
         for a in 0..m {
-            atb[a] += wi * phi[a] * (r[i] - r0);
+            atb[a] += wi * phi[a] * u;
             for b in 0..m {
                 ata[(a, b)] += wi * phi[a] * phi[b];
             }
@@ -125,6 +169,7 @@ pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize) -> Option<F
         r0,
         c: c.iter().copied().collect(),
         cov: inv.transpose().iter().copied().collect(),
+        squared,
     };
     let rss = (0..n)
         .map(|i| wt(i) * (r[i] - poly.eval(t[i])).powi(2))
@@ -137,24 +182,51 @@ pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize) -> Option<F
     })
 }
 
-/// "Strong" evidence on Kass and Raftery's scale, for [`fit_bic`]'s `evidence`: smallest-BIC
+/// "Strong" evidence on Kass and Raftery's scale, for [`Model::evidence`]: smallest-BIC
 /// alone takes a chance term now and then (on the acceptance mirror's -20 dB quadratic, a cubic
 /// even from the true photons alone), and a spurious term costs the ends of a trajectory most.
-/// Growth keeps 0 (the smallest BIC): its fits must follow a track into the unknown.
 pub const STRONG_EVIDENCE: f64 = 6.0;
 
-/// The lowest degree in `0..=max_deg` that no higher degree beats by `evidence` in BIC (0: the
-/// smallest BIC).
-pub fn fit_bic(
-    t: &[f64],
-    r: &[f64],
-    w: Option<&[f64]>,
-    max_deg: usize,
-    evidence: f64,
-) -> Option<Fit> {
+/// Which polynomials a fit may take: any degree up to `free` by the smallest BIC, one above
+/// `free` (up to `max`) only where it beats the lower degrees' BIC by `evidence`; of each degree
+/// the range model, or (`squared`) the squared model where it fits much better.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Model {
+    pub max: usize,
+    pub free: usize,
+    pub evidence: f64,
+    pub squared: bool,
+}
+
+impl Model {
+    /// The range model, every degree up to `max` by the smallest BIC.
+    pub fn upto(max: usize) -> Model {
+        Model {
+            max,
+            free: max,
+            evidence: 0.0,
+            squared: false,
+        }
+    }
+}
+
+/// The fit [`Model`] picks: the lowest degree that no allowed higher degree beats.
+pub fn fit_bic(t: &[f64], r: &[f64], w: Option<&[f64]>, model: Model) -> Option<Fit> {
     let mut best: Option<Fit> = None;
-    for fit in (0..=max_deg).filter_map(|d| fit_poly(t, r, w, d)) {
-        if best.as_ref().is_none_or(|b| fit.bic() < b.bic() - evidence) {
+    for d in 0..=model.max {
+        let range = fit_poly(t, r, w, d, false);
+        let squared = model.squared.then(|| fit_poly(t, r, w, d, true)).flatten();
+        // The squared model stands in for the range model of its degree on strong evidence
+        // only: where the range is a polynomial, chance alone must not swap their extrapolations.
+        let fit = match (range, squared) {
+            (Some(a), Some(b)) if b.bic() < a.bic() - STRONG_EVIDENCE => b,
+            (a, b) => match a.or(b) {
+                Some(f) => f,
+                None => continue,
+            },
+        };
+        let margin = if d > model.free { model.evidence } else { 0.0 };
+        if best.as_ref().is_none_or(|b| fit.bic() < b.bic() - margin) {
             best = Some(fit);
         }
     }
@@ -211,36 +283,24 @@ fn difference_variance(res: &[f64]) -> f64 {
     s / (2.0 * (res.len() - 1) as f64)
 }
 
-/// Piecewise polynomial fit of time-sorted points: each segment's degree by BIC up to `max_deg`;
+/// Piecewise polynomial fit of time-sorted points: each segment's polynomial as `model` allows;
 /// a segment with at least `2 * min_n` points is halved while its residual variance exceeds the
 /// successive-difference variance by more than chance allows.
 pub fn fit_piecewise(
     t: &[f64],
     r: &[f64],
     w: Option<&[f64]>,
-    (max_deg, min_n): (usize, usize),
-    evidence: f64,
+    model: Model,
+    min_n: usize,
 ) -> Option<Piecewise> {
     let mut segments = Vec::new();
-    split(
-        t,
-        r,
-        w,
-        (max_deg, min_n.max(max_deg + 2), evidence),
-        &mut segments,
-    );
+    split(t, r, w, (model, min_n.max(model.max + 2)), &mut segments);
     (!segments.is_empty()).then_some(Piecewise { segments })
 }
 
-fn split(
-    t: &[f64],
-    r: &[f64],
-    w: Option<&[f64]>,
-    spec: (usize, usize, f64),
-    out: &mut Vec<Segment>,
-) {
-    let (max_deg, min_n, evidence) = spec;
-    let Some(fit) = fit_bic(t, r, w, max_deg, evidence) else {
+fn split(t: &[f64], r: &[f64], w: Option<&[f64]>, spec: (Model, usize), out: &mut Vec<Segment>) {
+    let (model, min_n) = spec;
+    let Some(fit) = fit_bic(t, r, w, model) else {
         return;
     };
     let n = t.len();
@@ -265,6 +325,70 @@ fn split(
     });
 }
 
+/// The same trajectory in the range model only, as it is written out: each squared-model
+/// segment replaced by range polynomials of degree `max_deg` that follow it to within a tenth of
+/// a millimetre, halved until they do; each piece counts the fit's own photons `(t, r, w)` inside
+/// it and their residuals.
+pub fn in_range_model(p: &Piecewise, data: (&[f64], &[f64], &[f64]), max_deg: usize) -> Piecewise {
+    let mut segments = Vec::new();
+    for s in &p.segments {
+        if s.fit.poly.squared {
+            // Pieces are half-open, [a, b), but the last holds the segment's last photon.
+            let end = s.t_end.next_up();
+            follow(&s.fit.poly, (s.t_start, end), data, max_deg, &mut segments);
+            if let Some(last) = segments.last_mut() {
+                last.t_end = s.t_end;
+            }
+        } else {
+            segments.push(s.clone());
+        }
+    }
+    Piecewise { segments }
+}
+
+fn follow(
+    model: &Poly,
+    (a, b): (f64, f64),
+    data: (&[f64], &[f64], &[f64]),
+    max_deg: usize,
+    out: &mut Vec<Segment>,
+) {
+    const SAMPLES: usize = 64;
+    const TOLERANCE: f64 = 1e-4;
+    let ts: Vec<f64> = (0..SAMPLES)
+        .map(|k| a + (b - a) * k as f64 / (SAMPLES - 1) as f64)
+        .collect();
+    let rs: Vec<f64> = ts.iter().map(|&x| model.eval(x)).collect();
+    let deg = if b - a > 1e-6 { max_deg } else { 0 };
+    let Some(mut fit) = fit_poly(&ts, &rs, None, deg, false) else {
+        return;
+    };
+    let worst = ts
+        .iter()
+        .zip(&rs)
+        .map(|(&x, &y)| (fit.poly.eval(x) - y).abs())
+        .fold(0.0, f64::max);
+    if worst > TOLERANCE && b - a > 1e-3 {
+        let mid = 0.5 * (a + b);
+        follow(model, (a, mid), data, max_deg, out);
+        follow(model, (mid, b), data, max_deg, out);
+        return;
+    }
+    let (t, r, w) = data;
+    let inside: Vec<usize> = (0..t.len()).filter(|&i| a <= t[i] && t[i] < b).collect();
+    fit.n = inside.len();
+    fit.w_sum = inside.iter().map(|&i| w[i]).sum();
+    fit.rss = inside
+        .iter()
+        .map(|&i| w[i] * (r[i] - fit.poly.eval(t[i])).powi(2))
+        .sum();
+    out.push(Segment {
+        t_start: a,
+        t_end: b,
+        fit,
+    });
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -276,7 +400,7 @@ mod tests {
             3.9e8 + 300.0 * (x - 1005.0) + 0.01 * (x - 1005.0).powi(2) - 1e-4 * (x - 1005.0).powi(3)
         };
         let r: Vec<f64> = t.iter().map(|&x| truth(x)).collect();
-        let f = fit_poly(&t, &r, None, 3).unwrap();
+        let f = fit_poly(&t, &r, None, 3, false).unwrap();
         for &x in &t {
             assert!((f.poly.eval(x) - truth(x)).abs() < 1e-5);
         }
@@ -289,17 +413,27 @@ mod tests {
         assert!((at(1003.0) - truth(1003.0)).abs() < 1e-4);
     }
 
-    #[test]
-    fn bic_prefers_the_true_degree() {
-        let t: Vec<f64> = (0..400).map(|k| k as f64 * 0.05).collect();
-        // Deterministic pseudo-noise of about 5 mm.
-        let noise = |k: usize| 0.005 * ((k as f64 * 12.9898).sin() * 43758.5453).fract();
-        let r: Vec<f64> = t
+    /// `n` epochs `dt` apart and `truth` plus deterministic pseudo-noise of up to `amplitude`.
+    fn sampled(
+        n: usize,
+        dt: f64,
+        amplitude: f64,
+        truth: impl Fn(f64) -> f64,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+        let noise = |k: usize| amplitude * ((k as f64 * 12.9898).sin() * 43758.5453).fract();
+        let r = t
             .iter()
             .enumerate()
-            .map(|(k, &x)| 14.0 - 0.3 * x + 0.012 * x * x + noise(k))
+            .map(|(k, &x)| truth(x) + noise(k))
             .collect();
-        let f = fit_bic(&t, &r, None, 3, 0.0).unwrap();
+        (t, r)
+    }
+
+    #[test]
+    fn bic_prefers_the_true_degree() {
+        let (t, r) = sampled(400, 0.05, 0.005, |x| 14.0 - 0.3 * x + 0.012 * x * x);
+        let f = fit_bic(&t, &r, None, Model::upto(3)).unwrap();
         assert_eq!(f.poly.degree(), 2);
     }
 
@@ -307,7 +441,7 @@ mod tests {
     fn a_long_curve_is_split_into_adequate_segments() {
         let t: Vec<f64> = (0..3000).map(|k| k as f64 * 0.2).collect();
         let r: Vec<f64> = t.iter().map(|&x| 6e6 * (x / 300.0).cos()).collect();
-        let p = fit_piecewise(&t, &r, None, (3, 20), 0.0).unwrap();
+        let p = fit_piecewise(&t, &r, None, Model::upto(3), 20).unwrap();
         assert!(p.segments.len() > 1);
         let worst = t
             .iter()
@@ -318,8 +452,55 @@ mod tests {
     }
 
     #[test]
+    fn a_pass_overhead_is_a_quadratic_in_the_squared_model_and_written_in_range() {
+        // Straight relative motion at 7 km/s past a closest approach of 800 km: R^2 is exactly
+        // quadratic in t, R is not a low polynomial at all.
+        let t: Vec<f64> = (0..120).map(|k| -30.0 + k as f64 * 0.5).collect();
+        let truth = |x: f64| (8e5f64.powi(2) + (7e3 * x).powi(2)).sqrt();
+        let r: Vec<f64> = t.iter().map(|&x| truth(x)).collect();
+        let model = Model {
+            squared: true,
+            ..Model::upto(3)
+        };
+        let f = fit_bic(&t, &r, None, model).unwrap();
+        assert!(f.poly.squared && f.poly.degree() == 2);
+        // It extrapolates: 10 s past the data, within a millimetre.
+        assert!((f.poly.eval(40.0) - truth(40.0)).abs() < 1e-3);
+        let range = fit_bic(&t, &r, None, Model::upto(3)).unwrap();
+        assert!((range.rss / t.len() as f64).sqrt() > 1.0);
+        // Written out in range polynomials, it still follows the truth to 0.1 mm, and every
+        // photon is counted once.
+        let pw = Piecewise {
+            segments: vec![Segment {
+                t_start: t[0],
+                t_end: t[t.len() - 1],
+                fit: f,
+            }],
+        };
+        let w = vec![1.0; t.len()];
+        let out = in_range_model(&pw, (&t, &r, &w), 3);
+        assert!(out.segments.len() > 1);
+        assert!(out.segments.iter().all(|s| !s.fit.poly.squared));
+        assert_eq!(out.segments.iter().map(|s| s.fit.n).sum::<usize>(), t.len());
+        assert_eq!(out.span(), (t[0], t[t.len() - 1]));
+        for &x in &t {
+            assert!((out.eval(x) - truth(x)).abs() < 1.5e-4, "at {x}");
+        }
+    }
+
+    #[test]
+    fn the_squared_model_needs_strong_evidence_to_replace_a_polynomial_range() {
+        let (t, r) = sampled(300, 0.1, 0.01, |x| 1.6e6 + 2900.0 * x + 18.0 * x * x);
+        let model = Model {
+            squared: true,
+            ..Model::upto(3)
+        };
+        assert!(!fit_bic(&t, &r, None, model).unwrap().poly.squared);
+    }
+
+    #[test]
     fn too_few_points_give_no_fit() {
-        assert!(fit_poly(&[1.0, 2.0], &[1.0, 2.0], None, 2).is_none());
-        assert!(fit_poly(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0], None, 1).is_none());
+        assert!(fit_poly(&[1.0, 2.0], &[1.0, 2.0], None, 2, false).is_none());
+        assert!(fit_poly(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0], None, 1, false).is_none());
     }
 }

@@ -82,7 +82,7 @@ pub fn with_trajectories(
         let rms = |e: Vec<f64>| {
             (!e.is_empty()).then(|| (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt())
         };
-        if let Some(f) = fit_poly(&t, &r, None, c.len() - 1) {
+        if let Some(f) = fit_poly(&t, &r, None, c.len() - 1, false) {
             oracle.extend(rms(t
                 .iter()
                 .map(|&x| f.poly.eval(x) - true_at(x))

@@ -626,12 +626,12 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
     // station-signal records). Passes at the target must stay there; the others are held at
     // today's level so a regression fails (see the README for the open cases).
     let floors = [
-        ("7080_STELLA_crd_071220_2128_0.frd", 1, 0.78),
+        ("7080_STELLA_crd_071220_2128_0.frd", 1, 0.93),
         ("7080_etalon2_crd_20080506_10_00.frd", 1, 0.95),
         ("7080_lageos1_crd_20071202_16_00.frd", 1, 0.95),
-        ("beaconc_20070511.frd", 1, 0.82),
+        ("beaconc_20070511.frd", 1, 0.95),
         ("beaconc_20070511.frd", 2, 0.30),
-        ("beaconc_20070511.frd", 3, 0.82),
+        ("beaconc_20070511.frd", 3, 0.95),
     ];
     assert_eq!(rows.len(), floors.len(), "{summary}");
     for (row, (file, pass, floor)) in rows.iter().zip(floors) {
