@@ -142,7 +142,7 @@ impl Pass {
             y_lo,
             y_hi,
         };
-        pass.rho = pass.noise_density();
+        pass.rho = pass.noise_density(&vec![false; n]);
         Ok(pass)
     }
 
@@ -177,9 +177,12 @@ impl Pass {
     }
 
     /// Photons per pulse per metre over the central 99 % of the gate (a lone far photon must
-    /// not dilute it). Signal photons are counted too: at the SNRs this is for they are a few
-    /// per cent, which makes the noise density, and so every threshold, slightly conservative.
-    fn noise_density(&self) -> f64 {
+    /// not dilute it), of those not `claimed` by a found track, and never below one photon in
+    /// the pass (fewer cannot be measured). Before any track is found the signal photons are
+    /// counted too: at the SNRs of the simulated scenes they are a few per cent, which makes
+    /// the first search's thresholds slightly conservative; in a station's well-gated data
+    /// they are most photons, so the density is measured again once the tracks are known.
+    fn noise_density(&self, claimed: &[bool]) -> f64 {
         let mut y = self.y.clone();
         if y.len() < 2 {
             return 0.0;
@@ -187,7 +190,8 @@ impl Pass {
         y.sort_by(f64::total_cmp);
         let q = |f: f64| y[((y.len() - 1) as f64 * f) as usize];
         let width = (q(0.995) - q(0.005)).max(1e-6);
-        let inside = y.len() as f64 * 0.99;
+        let free = claimed.iter().filter(|&&c| !c).count();
+        let inside = (free as f64 * 0.99).max(1.0);
         inside / (self.pulses_in(self.t[0], self.t[self.len() - 1]) * width)
     }
 }
@@ -879,7 +883,7 @@ pub(crate) fn extract_seeded(
 pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Result<Extraction> {
     let mut timings = Vec::new();
     let clock = Instant::now();
-    let Some(pass) = prepare(photons, cfg)? else {
+    let Some(mut pass) = prepare(photons, cfg)? else {
         return Ok(Extraction {
             labels: vec![0; photons.len()],
             ..Default::default()
@@ -927,7 +931,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             let (a, b) = tr.fit.span();
             b - a >= 2.0 * w
         });
-        let stalled = grown && idle >= 2;
+        let stalled = grown && idle >= 2 && std::env::var("NOSTALL").is_err();
         if stalled || found.len() >= cfg.max_targets || cfg.window.is_some() || w >= duration {
             break;
         }
@@ -943,6 +947,11 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         w = next;
     }
     if let Some(w) = window {
+        let mut claimed = vec![false; pass.len()];
+        for &i in found.iter().flat_map(|(m, _)| m) {
+            claimed[i] = true;
+        }
+        pass.rho = pass.noise_density(&claimed);
         // Until no track changes (a safety cap: each round only ever gains photons).
         for _ in 0..4 {
             if !refine(&pass, &mut found, w, cfg) {

@@ -624,36 +624,58 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
         .collect();
     // Agreement with the station's flags (issue target: >= 0.95 on every pass with >= 50
     // station-signal records). Passes at the target must stay there; the others are held at
-    // today's level so a regression fails (see the README for the open cases).
+    // today's level so a regression fails (see the README for the open cases). `None`: the
+    // station flagged nothing (SISL) or too little to hold (fewer than 50 signal records).
+    let j = "jason2_20180105.frd";
     let floors = [
-        ("7080_STELLA_crd_071220_2128_0.frd", 1, 0.93),
-        ("7080_etalon2_crd_20080506_10_00.frd", 1, 0.95),
-        ("7080_lageos1_crd_20071202_16_00.frd", 1, 0.95),
-        ("beaconc_20070511.frd", 1, 0.95),
-        ("beaconc_20070511.frd", 2, 0.30),
-        ("beaconc_20070511.frd", 3, 0.95),
+        ("7080_STELLA_crd_071220_2128_0.frd", 1, Some(0.93)),
+        ("7080_etalon2_crd_20080506_10_00.frd", 1, Some(0.95)),
+        ("7080_lageos1_crd_20071202_16_00.frd", 1, Some(0.95)),
+        ("beaconc_20070511.frd", 1, Some(0.95)),
+        ("beaconc_20070511.frd", 2, Some(0.30)),
+        ("beaconc_20070511.frd", 3, Some(0.95)),
+        (j, 1, None),
+        (j, 2, None),
+        (j, 3, None),
+        (j, 4, None),
+        (j, 5, None),
+        (j, 6, None),
+        (j, 7, None),
+        (j, 8, None),
+        (j, 9, None),
+        (j, 10, Some(0.95)),
+        (j, 11, Some(0.95)),
+        (j, 12, Some(0.95)),
+        (j, 13, Some(0.95)),
+        (j, 14, Some(0.95)),
+        (j, 15, None),
+        (j, 16, Some(0.95)),
+        (j, 17, Some(0.95)),
+        (j, 18, Some(0.95)),
     ];
     assert_eq!(rows.len(), floors.len(), "{summary}");
     for (row, (file, pass, floor)) in rows.iter().zip(floors) {
         assert_eq!((row[0], row[1]), (file, pass.to_string().as_str()));
-        let f1: f64 = row[9].parse().unwrap();
-        assert!(f1 >= floor, "{file} pass {pass}: agreement {f1} < {floor}");
+        if let Some(floor) = floor {
+            let f1: f64 = row[9].parse().unwrap();
+            assert!(f1 >= floor, "{file} pass {pass}: agreement {f1} < {floor}");
+        }
     }
     let labels = d.join("beaconc_20070511.frd.002.labels.csv");
     let first = std::fs::read(&labels).unwrap();
     assert!(first.starts_with(b"t,range,station_flag,line,target\n"));
     // A rerun skips every complete pass; one whose summary is gone (a run killed before it
     // finished that pass) is redone, to the same bytes.
-    assert!(run().contains("6 resumed"));
+    assert!(run().contains("24 resumed"));
     std::fs::remove_file(d.join("beaconc_20070511.frd.002.summary.json")).unwrap();
-    assert!(run().contains("5 resumed"));
+    assert!(run().contains("23 resumed"));
     assert_eq!(std::fs::read(&labels).unwrap(), first);
     assert_eq!(
         std::fs::read_to_string(d.join("summary.csv"))
             .unwrap()
             .lines()
             .count(),
-        7
+        25
     );
 }
 
