@@ -471,18 +471,23 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
         let reach = (2.0 * w).max((6.0 * gap).min(0.5 * (b - a)));
         let mut lo = pass.t.partition_point(|&x| x < a - reach);
         let mut hi = pass.t.partition_point(|&x| x <= b + reach);
-        // Where noise is sparse (a station's well-gated data) a longer gap is bridged, as far as
-        // half the span: on to the farthest photon whose candidate band, from the end out to
-        // it, holds less than one noise photon by chance.
+        // Beyond it, as far as half the span, on to the farthest photon where the fit still
+        // predicts as well as a photon measures (leverage <= 1: a dense track then grows
+        // geometrically, not by a reach a step), or where the candidate band, from the end out
+        // to it, holds less than one noise photon by chance (in a station's well-gated data
+        // that bridges gaps of seconds).
         let chance = |t: f64, end: f64| {
             let widen = (1.0 + fit.segment(t).fit.poly.leverage(t)).sqrt();
             pass.rho * 12.0 * sigma * widen * pass.pulses_in(t.min(end), t.max(end))
         };
-        let most = 0.5 * (b - a);
-        while lo > 0 && pass.t[lo - 1] >= a - most && chance(pass.t[lo - 1], a) < 1.0 {
+        let onward = |t: f64, end: f64| {
+            (t - end).abs() <= 0.5 * (b - a)
+                && (fit.segment(t).fit.poly.leverage(t) <= 1.0 || chance(t, end) < 1.0)
+        };
+        while lo > 0 && onward(pass.t[lo - 1], a) {
             lo -= 1;
         }
-        while hi < pass.len() && pass.t[hi] <= b + most && chance(pass.t[hi], b) < 1.0 {
+        while hi < pass.len() && onward(pass.t[hi], b) {
             hi += 1;
         }
         let (lo_t, hi_t) = (
