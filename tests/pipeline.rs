@@ -10,7 +10,7 @@ use vbspc::hough::{extract_hough, CpuHough, GpuHough, HoughBackend, HoughParams}
 use vbspc::oc::{extract_oc, Prediction};
 use vbspc::photons::Photons;
 use vbspc::score::classify;
-use vbspc::sim::{simulate, Scenario};
+use vbspc::sim::{simulate, GateMode, Scenario};
 use vbspc::vote::{anchor_histograms, CpuVote, VoteBackend, VoteInput, VoteParams};
 
 fn bin() -> Command {
@@ -95,6 +95,44 @@ fn a_chance_alignment_does_not_end_the_search_for_a_sparse_target() {
         s.precision,
         ex.tracks.len()
     );
+}
+
+#[test]
+fn a_sparse_station_pass_is_found_whole_and_its_noise_alone_is_nothing() {
+    // A station's well-gated 10 Hz LEO pass: 5 % of the pulses return signal, 0.03 noise photons
+    // a pulse over a 2 km tracking gate, 5 km/s with a cubic's curvature; signal gaps of many
+    // seconds. Seeds 1 and 3 were found in a fraction only (F1 0.136 and 0.140) before the
+    // growth's sparse-noise extension and the squared model.
+    let pass = |seed: u64, ps: f64| Scenario {
+        seed,
+        rep_rate: 10.0,
+        duration: 300.0,
+        ps,
+        snr_db: None,
+        lam: Some(0.03),
+        gate: 2000.0,
+        gate_mode: GateMode::Tracking,
+        jitter: 0.015,
+        targets: vec![vec![1.2e6, -5000.0, 10.0, 0.03]],
+        ..Scenario::default()
+    };
+    for seed in [1, 2, 3] {
+        let sim = simulate(&pass(seed, 0.05));
+        let ex = extract(&sim.photons, &Config::default(), &CpuVote).unwrap();
+        let f1 = classify(&sim.truth, &ex.labels).f1;
+        assert!(
+            f1 >= 0.95,
+            "seed {seed}: F1 {f1:.3}, {} tracks",
+            ex.tracks.len()
+        );
+        let noise = simulate(&pass(seed, 0.0));
+        let ex = extract(&noise.photons, &Config::default(), &CpuVote).unwrap();
+        assert!(
+            ex.tracks.is_empty(),
+            "noise-only seed {seed}: {} tracks",
+            ex.tracks.len()
+        );
+    }
 }
 
 #[test]
