@@ -936,7 +936,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             let (a, b) = tr.fit.span();
             b - a >= 2.0 * w
         });
-        let stalled = grown && idle >= 2 && std::env::var("NOSTALL").is_err();
+        let stalled = grown && idle >= 2;
         if stalled || found.len() >= cfg.max_targets || cfg.window.is_some() || w >= duration {
             break;
         }
