@@ -766,8 +766,8 @@ fn conclude(
 /// The trajectory written out: each track refitted from the photons near it, weighted by their
 /// posterior probability of being signal (the mixture of the track's spread and the noise
 /// density, as in the growth), so the noise photons its band must admit pull the fit less, and
-/// each term of its degree needing strong evidence. The labels are drawn before, from the
-/// growth's fit.
+/// each term of its degree (and, in an orbital pass, the squared model) needing strong evidence,
+/// then written back in range polynomials. The labels are drawn before, from the growth's fit.
 fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Config) {
     let model = Model {
         squared: pass.orbital,
