@@ -142,7 +142,7 @@ impl Pass {
             y_lo,
             y_hi,
         };
-        pass.rho = pass.noise_density(&vec![false; n]);
+        pass.rho = pass.noise_density(n);
         Ok(pass)
     }
 
@@ -177,12 +177,12 @@ impl Pass {
     }
 
     /// Photons per pulse per metre over the central 99 % of the gate (a lone far photon must
-    /// not dilute it), of those not `claimed` by a found track, and never below one photon in
+    /// not dilute it), counting the `free` photons no found track claims, never below one in
     /// the pass (fewer cannot be measured). Before any track is found the signal photons are
     /// counted too: at the SNRs of the simulated scenes they are a few per cent, which makes
     /// the first search's thresholds slightly conservative; in a station's well-gated data
     /// they are most photons, so the density is measured again once the tracks are known.
-    fn noise_density(&self, claimed: &[bool]) -> f64 {
+    fn noise_density(&self, free: usize) -> f64 {
         let mut y = self.y.clone();
         if y.len() < 2 {
             return 0.0;
@@ -190,7 +190,6 @@ impl Pass {
         y.sort_by(f64::total_cmp);
         let q = |f: f64| y[((y.len() - 1) as f64 * f) as usize];
         let width = (q(0.995) - q(0.005)).max(1e-6);
-        let free = claimed.iter().filter(|&&c| !c).count();
         let inside = (free as f64 * 0.99).max(1.0);
         inside / (self.pulses_in(self.t[0], self.t[self.len() - 1]) * width)
     }
@@ -476,13 +475,14 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
         // geometrically, not by a reach a step), or where the candidate band, from the end out
         // to it, holds less than one noise photon by chance (in a station's well-gated data
         // that bridges gaps of seconds).
-        let chance = |t: f64, end: f64| {
-            let widen = (1.0 + fit.segment(t).fit.poly.leverage(t)).sqrt();
-            pass.rho * 12.0 * sigma * widen * pass.pulses_in(t.min(end), t.max(end))
+        let lev = |t: f64| fit.segment(t).fit.poly.leverage(t);
+        let band_chance = |t: f64, end: f64, lev: f64| {
+            pass.rho * 12.0 * sigma * (1.0 + lev).sqrt() * pass.pulses_in(t.min(end), t.max(end))
         };
+        let chance = |t: f64, end: f64| band_chance(t, end, lev(t));
         let onward = |t: f64, end: f64| {
-            (t - end).abs() <= 0.5 * (b - a)
-                && (fit.segment(t).fit.poly.leverage(t) <= 1.0 || chance(t, end) < 1.0)
+            let l = lev(t);
+            (t - end).abs() <= 0.5 * (b - a) && (l <= 1.0 || band_chance(t, end, l) < 1.0)
         };
         while lo > 0 && onward(pass.t[lo - 1], a) {
             lo -= 1;
@@ -956,7 +956,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         for &i in found.iter().flat_map(|(m, _)| m) {
             claimed[i] = true;
         }
-        pass.rho = pass.noise_density(&claimed);
+        pass.rho = pass.noise_density(claimed.iter().filter(|&&c| !c).count());
         // Until no track changes (a safety cap: each round only ever gains photons).
         for _ in 0..4 {
             if !refine(&pass, &mut found, w, cfg) {

@@ -913,21 +913,21 @@ fn a_sharded_study_merges_to_the_unsharded_bytes_and_resumes() {
         "spec.toml",
         "seed = 3\nruns = 3\n[scene]\nduration = 6.0\n[[sweep]]\nparameter = \"window\"\nvalues = [0.2, 0.8]\n[[sweep]]\nparameter = \"ps\"\nvalues = [0.1, 0.2]\n",
     );
-    let study = |out: &Path, shard: &str| {
+    let study_with = |out: &Path, extra: &[&str]| {
         let o = bin()
             .args([
                 "study",
                 spec.to_str().unwrap(),
                 "--out",
                 out.to_str().unwrap(),
-                "--shard",
-                shard,
             ])
+            .args(extra)
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stderr).into_owned()
     };
+    let study = |out: &Path, shard: &str| study_with(out, &["--shard", shard]);
     let whole = d.join("whole");
     study(&whole, "0/1");
     let shards: Vec<PathBuf> = (0..3).map(|i| d.join(format!("shard{i}"))).collect();
@@ -979,17 +979,7 @@ fn a_sharded_study_merges_to_the_unsharded_bytes_and_resumes() {
     // On a GPU the runs of a point share dispatches; the votes, so the files, are the same.
     if gpu().is_some() {
         let on_gpu = d.join("gpu");
-        let o = bin()
-            .args([
-                "study",
-                spec.to_str().unwrap(),
-                "--out",
-                on_gpu.to_str().unwrap(),
-            ])
-            .args(["--backend", "gpu"])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        study_with(&on_gpu, &["--backend", "gpu"]);
         for name in ["runs.csv", "summary.csv", "summary.png"] {
             assert_eq!(
                 read(&whole, name),
