@@ -218,39 +218,47 @@ impl VoteBackend for CpuVote {
 /// reference functions.
 ///
 /// Binning: `floor(floor(n / |dt|) / w) = floor(n / (|dt| w))` for integers. For a quotient
-/// that lands in a bin (`|q| < n_bins <= 2^12`) the f64 product `n * (1 / (|dt| w))`, shifted by
-/// `2^24` to keep the truncation positive, lies within `2^-26` of the exact value, while a
-/// quotient that is not an integer is at least `1 / (|dt| w) >= 2^-16` below the next one; so
-/// adding `2^-20` before truncating gives the exact floor (a quotient far outside the bins
-/// stays outside). Where `half * bin_width > 2^16` that gap is too small and the integer path
-/// is used.
+/// that lands in a bin (`|q| < n_bins <= 2^12`) the f64 product `n * (1 / (|dt| w))` and the
+/// sum with `2^-20 - 1/2` lie within `2^-38` of the exact value, while a quotient that is not
+/// an integer is at least `1 / (|dt| w) >= 2^-16` from the integers around it; so rounding
+/// that sum to the nearest integer gives the exact floor (a quotient far outside the bins,
+/// off by at most one, stays outside). Where `half * bin_width > 2^16` that gap is too small
+/// and the integer path is used.
 ///
-/// Peak: curvature offsets in rank order and bins in increasing order, so a strict `>` keeps
-/// the smallest rank among equal scores; over every bin (dense) or, when few bins got votes,
-/// only next to those (sparse: the rest score zero). The histogram is reset where it was
-/// touched, not cleared whole.
+/// Peak: the triangle sums are built only next to the bins that got votes, and reset there
+/// afterwards, so an anchor costs its partners, not its bins, until the scan. The scan visits
+/// curvature offsets in rank order; within one, either every bin (dense: a sum and a maximum
+/// the compiler vectorises, then the first bin reaching it) or only the bins next to a touched
+/// one (sparse: the rest score zero), keeping the smallest rank among equal scores.
 pub struct FastAnchor {
+    /// Votes per bin, both sides; zero between anchors.
     hist: Vec<u32>,
     /// `1 / (d * bin_width)` for `d` in `0..=half`.
     inv: Vec<f64>,
+    /// Triangle sums per side, padded by `max_curv + 1` bins at each end so that every offset
+    /// reads inside; zero between anchors.
     tri: [Vec<u32>; 2],
-    /// The bins each side's votes touched (each once), so the histogram is reset and, for few
-    /// votes, scanned only there.
+    /// The bins each side's votes touched (each once).
     touched: [Vec<i32>; 2],
-    /// Sorted bins within one of a touched bin, per side (the sparse scan's candidates).
-    near: [Vec<i32>; 2],
-    /// The dense path leaves its votes in the histogram; the sparse one resets what it touched.
-    dirty: bool,
     exact: bool,
 }
 
-const BIAS: f64 = (1u64 << 24) as f64 + 1.0 / (1u64 << 20) as f64;
+/// `2^-20 - 1/2`: turns rounding to nearest into the floor (module doc of `FastAnchor`).
+const BIAS: f64 = 1.0 / (1u64 << 20) as f64 - 0.5;
+/// `1.5 * 2^52`: a sum with it holds the nearest integer in its low mantissa bits, two's
+/// complement, for any magnitude below `2^31` (no saturating cast on the hot path).
+const ROUND: f64 = (3u64 << 51) as f64;
+
+/// Bins a dense scan covers in the time the sparse scan spends on one touched bin (its three
+/// neighbours, read on both sides). On the 60 s kHz scene's windows (0.064 to 1.024 s) any value
+/// from 4 to 24 timed alike; sparse everywhere cost 1.5x at 1.024 s, dense everywhere 1.6x at
+/// 0.064 s.
+const SPARSE_COST: usize = 8;
 
 /// The peak scan on its own: dense over every bin, or sparse over the touched bins' neighbours.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Scan {
-    /// Sparse where the anchor has no more partners than bins: a window of few pairs a photon
-    /// then costs its pairs, not its bins.
+    /// Whichever costs less for the bins this anchor's votes touched.
     Auto,
     Dense,
     Sparse,
@@ -267,8 +275,6 @@ impl FastAnchor {
                 .collect(),
             tri: [vec![0; len], vec![0; len]],
             touched: [Vec::new(), Vec::new()],
-            near: [Vec::new(), Vec::new()],
-            dirty: false,
             exact: p.half as u64 * p.bin_width as u64 <= 1 << 16,
         }
     }
@@ -288,129 +294,108 @@ impl FastAnchor {
             anchor_histograms(p, input, a, &mut self.hist);
             return anchor_peak(p, &self.hist);
         }
-        let r = input.part[a];
-        // The partners bound the touched bins; decided first, the dense loop stays lean.
-        let few = ((r[1] - r[0]) + (r[3] - r[2])) as usize <= p.n_bins as usize;
+        self.histogram(p, input, a);
+        let touched = self.touched[0].len() + self.touched[1].len();
         let sparse = match scan {
             Scan::Dense => false,
             Scan::Sparse => true,
-            Scan::Auto => few,
+            Scan::Auto => SPARSE_COST * touched < p.n_bins as usize,
         };
-        if sparse {
-            if self.dirty {
-                self.hist.fill(0);
-                self.dirty = false;
-            }
-            self.histogram::<true>(p, input, a);
-            let best = self.sparse_peak(p);
-            let nb = p.n_bins as usize;
-            for side in 0..2 {
-                for &k in &self.touched[side] {
-                    self.hist[side * nb + k as usize] = 0;
-                }
-            }
-            best
+        let best = if sparse {
+            self.sparse_peak(p)
         } else {
-            self.hist.fill(0);
-            self.dirty = true;
-            self.histogram::<false>(p, input, a);
             self.dense_peak(p)
-        }
+        };
+        self.reset(p);
+        best
     }
 
-    /// Votes anchor `a`'s partners into the (clear) histogram; with `TRACK`, also lists the
-    /// bins touched.
-    fn histogram<const TRACK: bool>(&mut self, p: &VoteParams, input: &VoteInput, a: usize) {
+    /// Votes anchor `a`'s partners into the (clear) histogram, lists the bins touched and adds
+    /// their triangles.
+    fn histogram(&mut self, p: &VoteParams, input: &VoteInput, a: usize) {
         let nb = p.n_bins as usize;
+        let pad = p.max_curv as usize + 1;
         let i = input.anchor[a] as usize;
         let (ti, yi) = (input.tq[i], input.yq[i]);
         let r = input.part[a];
-        let (half, centre) = (p.half as i32, (nb / 2) as i32 - (1 << 24));
-        for (side, lo, hi) in [(0, r[0], r[1]), (1, r[2], r[3])] {
+        let (half, centre) = (p.half as i32, (nb / 2) as i32);
+        // The side fixes the sign of dt (before: negative), so it folds into constants.
+        for (side, sign, lo, hi) in [(0, -1, r[0], r[1]), (1, 1, r[2], r[3])] {
             let h = &mut self.hist[side * nb..(side + 1) * nb];
             let touched = &mut self.touched[side];
-            touched.clear();
+            let scale = half * sign;
             for j in lo as usize..hi as usize {
-                let dt = input.tq[j] - ti;
-                let n = (input.yq[j] - yi) * half * dt.signum();
-                let k = ((n as f64 * self.inv[dt.unsigned_abs() as usize] + BIAS) as i32) + centre;
+                let d = ((input.tq[j] - ti) * sign) as usize;
+                let n = (input.yq[j] - yi) * scale;
+                let k = ((n as f64 * self.inv[d] + BIAS) + ROUND).to_bits() as i32 + centre;
                 if (k as u32) < nb as u32 {
-                    if TRACK && h[k as usize] == 0 {
+                    if h[k as usize] == 0 {
                         touched.push(k);
                     }
                     h[k as usize] += 1;
                 }
             }
+            let t = &mut self.tri[side];
+            for &k in touched.iter() {
+                // h[k] adds to tri(k - 1), 2 tri(k) and tri(k + 1).
+                let (v, m) = (h[k as usize], pad + k as usize);
+                t[m - 1] += v;
+                t[m] += 2 * v;
+                t[m + 1] += v;
+            }
         }
     }
 
-    /// The triangle sums of both sides computed once, padded so that every curvature offset
-    /// reads inside the array; offsets visited in rank order, so a strict `>` keeps the
-    /// smallest rank among equal scores.
-    fn dense_peak(&mut self, p: &VoteParams) -> (u32, u32) {
+    /// Zeroes what the anchor's votes touched.
+    fn reset(&mut self, p: &VoteParams) {
         let nb = p.n_bins as usize;
         let pad = p.max_curv as usize + 1;
         for side in 0..2 {
-            let h = &self.hist[side * nb..(side + 1) * nb];
-            let t = &mut self.tri[side];
-            t.fill(0);
-            for (m, &v) in h.iter().enumerate() {
-                // h[m] adds to tri(m - 1), 2 tri(m) and tri(m + 1).
-                t[pad + m - 1] += v;
-                t[pad + m] += 2 * v;
-                t[pad + m + 1] += v;
+            for &k in &self.touched[side] {
+                let m = pad + k as usize;
+                self.hist[side * nb + k as usize] = 0;
+                self.tri[side][m - 1..=m + 1].fill(0);
             }
+            self.touched[side].clear();
         }
-        // No offset can beat the two sides' maxima together: once reached, the scan is done.
-        let bound = self.tri[0].iter().max().unwrap_or(&0) + self.tri[1].iter().max().unwrap_or(&0);
+    }
+
+    /// Every bin of every offset until one reaches the two sides' maxima together (no offset
+    /// can beat that).
+    fn dense_peak(&self, p: &VoteParams) -> (u32, u32) {
+        let nb = p.n_bins as usize;
+        let pad = p.max_curv as usize + 1;
+        let [t0, t1] = &self.tri;
+        let bound = t0.iter().max().unwrap_or(&0) + t1.iter().max().unwrap_or(&0);
         let mut best = (0u32, 0u32);
         for o in 0..=2 * p.max_curv {
             if best.0 == bound {
                 break;
             }
             let c = VoteParams::offset(o);
-            let before = &self.tri[0][(pad as i32 - c) as usize..];
-            let after = &self.tri[1][(pad as i32 + c) as usize..];
-            for k in 0..nb {
-                let s = before[k] + after[k];
-                if s > best.0 {
-                    best = (s, o * p.n_bins + k as u32);
-                }
+            let before = &t0[(pad as i32 - c) as usize..][..nb];
+            let after = &t1[(pad as i32 + c) as usize..][..nb];
+            let sum = |k: usize| before[k] + after[k];
+            let top = (0..nb).map(sum).max().unwrap_or(0);
+            if top > best.0 {
+                let k = (0..nb).position(|k| sum(k) == top).unwrap_or(0);
+                best = (top, o * p.n_bins + k as u32);
             }
         }
         best
     }
 
-    /// The same scan where only the bins next to a touched one can score: per offset, the two
-    /// sides' neighbourhoods (sorted once) merged in increasing bin order, so ranks still
-    /// increase; every other bin scores zero.
-    fn sparse_peak(&mut self, p: &VoteParams) -> (u32, u32) {
+    /// The same scan where only the bins next to a touched one can score; they are visited in
+    /// any order, so equal scores keep the smaller rank explicitly.
+    fn sparse_peak(&self, p: &VoteParams) -> (u32, u32) {
         let nb = p.n_bins as i32;
-        for side in 0..2 {
-            self.touched[side].sort_unstable();
-            let near = &mut self.near[side];
-            near.clear();
-            for &t in &self.touched[side] {
-                for m in t - 1..=t + 1 {
-                    if near.last().is_none_or(|&l| l < m) {
-                        near.push(m);
-                    }
-                }
-            }
-        }
-        let hist = &self.hist;
-        let h = |side: usize, m: i32| {
-            if (0..nb).contains(&m) {
-                hist[side * nb as usize + m as usize]
-            } else {
-                0
-            }
-        };
-        let tri = |side: usize, m: i32| h(side, m - 1) + 2 * h(side, m) + h(side, m + 1);
+        let pad = p.max_curv as i32 + 1;
+        let [t0, t1] = &self.tri;
         let top = |side: usize| {
-            self.near[side]
+            self.touched[side]
                 .iter()
-                .map(|&m| tri(side, m))
+                .flat_map(|&k| k - 1..=k + 1)
+                .map(|m| self.tri[side][(pad + m) as usize])
                 .max()
                 .unwrap_or(0)
         };
@@ -422,20 +407,20 @@ impl FastAnchor {
             }
             // Bin k reads tri(0, k - c) and tri(1, k + c).
             let c = VoteParams::offset(o);
-            let (a, b) = (&self.near[0], &self.near[1]);
-            let (mut i, mut j) = (0, 0);
-            while i < a.len() || j < b.len() {
-                let ka = a.get(i).map_or(i32::MAX, |&m| m + c);
-                let kb = b.get(j).map_or(i32::MAX, |&m| m - c);
-                let k = ka.min(kb);
-                i += (ka == k) as usize;
-                j += (kb == k) as usize;
+            let mut consider = |k: i32| {
                 if (0..nb).contains(&k) {
-                    let s = tri(0, k - c) + tri(1, k + c);
-                    if s > best.0 {
-                        best = (s, o * p.n_bins + k as u32);
+                    let s = t0[(pad + k - c) as usize] + t1[(pad + k + c) as usize];
+                    let rank = o * p.n_bins + k as u32;
+                    if s > best.0 || (s == best.0 && rank < best.1) {
+                        best = (s, rank);
                     }
                 }
+            };
+            for &k in &self.touched[0] {
+                (k - 1..=k + 1).for_each(|m| consider(m + c));
+            }
+            for &k in &self.touched[1] {
+                (k - 1..=k + 1).for_each(|m| consider(m - c));
             }
         }
         best
