@@ -187,9 +187,24 @@ pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize, squared: bo
 /// even from the true photons alone), and a spurious term costs the ends of a trajectory most.
 pub const STRONG_EVIDENCE: f64 = 6.0;
 
+/// Degrees the squared model may take beyond the range model's largest. A pass's squared
+/// range is a quadratic for a straight, uniform flight; the orbit's curvature and the
+/// Earth's turning add small terms of higher order, which over minutes reach centimetres
+/// (a 270 s MLRS Stella pass, its station's flags: squared quartic 1.6 cm RMS, quintic 1.26,
+/// sextic 1.19).
+const ORBIT_TERMS: usize = 2;
+
+/// The shortest span (s) that earns those terms. The squared quartic's coefficient is about
+/// `omega^2 v^2 / (6 R)` (orbital rate `omega`, speed `v`, range `R`): 4e-6 m/s^4 for a LEO
+/// object at 1000 km, whose best squared cubic then errs by a centimetre over 24 s (51 s for
+/// LAGEOS); over shorter spans the extra terms could only follow noise.
+const ORBIT_SPAN: f64 = 20.0;
+
 /// Which polynomials a fit may take: any degree up to `free` by the smallest BIC, one above
 /// `free` (up to `max`) only where it beats the lower degrees' BIC by `evidence`; of each degree
-/// the range model, or (`squared`) the squared model where it fits much better.
+/// the range model, or (`squared`) the squared model where it fits much better. Over an
+/// orbital span (`ORBIT_SPAN`) the squared model may go `ORBIT_TERMS` degrees beyond `max`,
+/// each on strong evidence.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     pub max: usize,
@@ -213,8 +228,18 @@ impl Model {
 /// The fit [`Model`] picks: the lowest degree that no allowed higher degree beats.
 pub fn fit_bic(t: &[f64], r: &[f64], w: Option<&[f64]>, model: Model) -> Option<Fit> {
     let mut best: Option<Fit> = None;
-    for d in 0..=model.max {
-        let range = fit_poly(t, r, w, d, false);
+    let span =
+        t.iter().fold(f64::MIN, |a, &b| a.max(b)) - t.iter().fold(f64::MAX, |a, &b| a.min(b));
+    let top = model.max
+        + if model.squared && span >= ORBIT_SPAN {
+            ORBIT_TERMS
+        } else {
+            0
+        };
+    for d in 0..=top {
+        let range = (d <= model.max)
+            .then(|| fit_poly(t, r, w, d, false))
+            .flatten();
         let squared = model.squared.then(|| fit_poly(t, r, w, d, true)).flatten();
         // The squared model stands in for the range model of its degree on strong evidence
         // only: where the range is a polynomial, chance alone must not swap their extrapolations.
@@ -225,7 +250,13 @@ pub fn fit_bic(t: &[f64], r: &[f64], w: Option<&[f64]>, model: Model) -> Option<
                 None => continue,
             },
         };
-        let margin = if d > model.free { model.evidence } else { 0.0 };
+        let margin = if d > model.max {
+            model.evidence.max(STRONG_EVIDENCE)
+        } else if d > model.free {
+            model.evidence
+        } else {
+            0.0
+        };
         if best.as_ref().is_none_or(|b| fit.bic() < b.bic() - margin) {
             best = Some(fit);
         }
@@ -486,6 +517,45 @@ mod tests {
         for &x in &t {
             assert!((out.eval(x) - truth(x)).abs() < 1.5e-4, "at {x}");
         }
+    }
+
+    #[test]
+    fn a_long_orbital_pass_earns_higher_squared_terms_and_bridges_its_gap() {
+        // A circular orbit 1000 km up, its plane 10 degrees off the station, seen from 60 to
+        // 200 s after closest approach (1.56e6 to 2.4e6 m) at 10 Hz, 5 mm of noise, nothing
+        // seen from 110 to 150 s.
+        let (rs, re, tilt) = (7.378e6f64, 6.378e6f64, 10f64.to_radians());
+        let omega = (3.986e14 / rs.powi(3)).sqrt();
+        let truth = |x: f64| {
+            let (s, c) = (omega * x).sin_cos();
+            let p = [rs * s, rs * c * tilt.sin(), rs * c * tilt.cos() - re];
+            p.iter().map(|v| v * v).sum::<f64>().sqrt()
+        };
+        let (t, r) = sampled(1400, 0.1, 0.005, |x| truth(60.0 + x));
+        let t: Vec<f64> = t.iter().map(|x| 60.0 + x).collect();
+        let keep: Vec<usize> = (0..t.len())
+            .filter(|&i| (t[i] - 130.0).abs() >= 20.0)
+            .collect();
+        let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        let model = Model {
+            squared: true,
+            ..Model::upto(3)
+        };
+        let f = fit_bic(&pick(&t), &pick(&r), None, model).unwrap();
+        assert!(
+            f.poly.squared && f.poly.degree() > 3,
+            "degree {}",
+            f.poly.degree()
+        );
+        for x in [110.0, 120.0, 130.0, 140.0, 150.0] {
+            let e = f.poly.eval(x) - truth(x);
+            assert!(e.abs() < 0.01, "{e} m at {x} s");
+        }
+        // Over 15 s the squared cubic is within a millimetre: no more terms.
+        let short: Vec<usize> = (0..150).collect();
+        let pick = |v: &[f64]| short.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        let f = fit_bic(&pick(&t), &pick(&r), None, model).unwrap();
+        assert!(f.poly.degree() <= 3);
     }
 
     #[test]

@@ -666,7 +666,7 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
     // station flagged nothing (SISL) or too little to hold (fewer than 50 signal records).
     let j = "jason2_20180105.frd";
     let floors = [
-        ("7080_STELLA_crd_071220_2128_0.frd", 1, Some(0.93)),
+        ("7080_STELLA_crd_071220_2128_0.frd", 1, Some(0.95)),
         ("7080_etalon2_crd_20080506_10_00.frd", 1, Some(0.95)),
         ("7080_lageos1_crd_20071202_16_00.frd", 1, Some(0.95)),
         ("beaconc_20070511.frd", 1, Some(0.95)),
