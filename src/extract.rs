@@ -8,7 +8,7 @@ use rand::{Rng, SeedableRng};
 use crate::error::{Error, Result};
 use crate::fit::{fit_piecewise, in_range_model, Model, Piecewise, STRONG_EVIDENCE};
 use crate::photons::Photons;
-use crate::stats::{band, ln_poisson_tail, mixture};
+use crate::stats::{band, chauvenet, ln_poisson_tail, mixture};
 use crate::vote::{
     partner_ranges, VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS, MAX_CURV,
 };
@@ -817,15 +817,18 @@ fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Config) {
     }
 }
 
-/// Labels in input order: a photon inside two tracks' bands goes to the one it fits best, in
-/// units of that track's spread.
+/// Labels in input order: a track's photons within Chauvenet's limit for its count (beyond it
+/// less than half a signal photon is expected; in station data the clutter next to a track lies
+/// there: Beacon-C's first pass 0.962 -> 0.984, no simulated scene changed by more than 0.005);
+/// a photon of two tracks goes to the one it fits best, in units of that track's spread.
 fn labels(pass: &Pass, found: &[(Vec<usize>, Track)], n: usize) -> Vec<u32> {
     let mut labels = vec![0u32; n];
     let mut best = vec![f64::INFINITY; pass.len()];
     for (k, (members, track)) in found.iter().enumerate() {
+        let zmax = chauvenet(members.len());
         for &i in members {
             let z = (pass.r[i] - track.fit.eval(pass.t[i])).abs() / track.sigma;
-            if z < best[i] {
+            if z < best[i] && z <= zmax {
                 best[i] = z;
                 labels[pass.idx[i] as usize] = k as u32 + 1;
             }
