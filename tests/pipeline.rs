@@ -661,9 +661,9 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
         .map(|l| l.split(',').collect())
         .collect();
     // Agreement with the station's flags (issue target: >= 0.95 on every pass with >= 50
-    // station-signal records). Passes at the target must stay there; the others are held at
-    // today's level so a regression fails (see the README for the open cases). `None`: the
-    // station flagged nothing (SISL) or too little to hold (fewer than 50 signal records).
+    // station-signal records, all of which meet it). Beacon-C pass 2 (47 records) is held near
+    // today's level so a regression fails. `None`: the station flagged nothing (SISL) or too
+    // little to hold.
     let j = "jason2_20180105.frd";
     let floors = [
         ("7080_STELLA_crd_071220_2128_0.frd", 1, Some(0.95)),
