@@ -6,7 +6,9 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 
 use crate::error::{Error, Result};
-use crate::fit::{fit_piecewise, in_range_model, Model, Piecewise, STRONG_EVIDENCE};
+use crate::fit::{
+    fit_bic, fit_piecewise, in_range_model, Model, Piecewise, Segment, STRONG_EVIDENCE,
+};
 use crate::photons::Photons;
 use crate::stats::{band, chauvenet, ln_poisson_tail, mixture};
 use crate::vote::{
@@ -698,17 +700,43 @@ fn in_band(pass: &Pass, track: &Track, cfg: &Config) -> usize {
 /// A track grown from a local seed can drift where its photons thin out; grown again from every
 /// photon near its whole fit, over the pass, it starts with its full extent in view, as a global
 /// seed would. "Near" is twice and four times the growth's own candidate window (six spreads),
-/// as the drift is unknown; the regrown track that explains the most photons replaces the first
-/// where it explains more. Says whether any track changed.
+/// as the drift is unknown, and twice it about one curve through all the track's photons; the
+/// regrown track that explains the most photons replaces the first where it explains more.
+/// Says whether any track changed.
 fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) -> bool {
     let mut changed = false;
     for entry in found.iter_mut() {
         let sigma = entry.1.sigma.max(cfg.jitter);
         let mut best = in_band(pass, &entry.1, cfg);
-        for wide in [12.0 * sigma, 24.0 * sigma] {
-            let track = &entry.1;
+        // A piecewise fit can jump onto noise past a segment boundary; one curve through all
+        // the track's photons follows their majority, the target.
+        let whole = {
+            let (t, r): (Vec<f64>, Vec<f64>) =
+                entry.0.iter().map(|&i| (pass.t[i], pass.r[i])).unzip();
+            fit_bic(&t, &r, None, pass.model(cfg.max_degree)).map(|fit| Piecewise {
+                segments: vec![Segment {
+                    t_start: t[0],
+                    t_end: t[t.len() - 1],
+                    fit,
+                }],
+            })
+        };
+        // The track's own fit as refinement leaves it (the wider band starts from the better
+        // of the first regrowth), then the whole curve.
+        for (own, wide) in [
+            (true, 12.0 * sigma),
+            (true, 24.0 * sigma),
+            (false, 12.0 * sigma),
+        ] {
+            let Some(fit) = (if own {
+                Some(&entry.1.fit)
+            } else {
+                whole.as_ref()
+            }) else {
+                continue;
+            };
             let seed: Vec<usize> = (0..pass.len())
-                .filter(|&i| (pass.r[i] - track.fit.eval(pass.t[i])).abs() <= wide)
+                .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= wide)
                 .collect();
             if let Some(regrown) = grow(pass, &seed, w, cfg) {
                 let n = in_band(pass, &regrown.1, cfg);
