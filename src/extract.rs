@@ -468,13 +468,8 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
         // Reach past the ends far enough to bridge the gaps between signal photons (six mean
         // gaps: one gap in 400 is longer), but never further than half the span supports.
         // A longer reach bridges more gaps but lets extrapolations pick up noise tracks.
-        // At least as far as the votes saw (two windows), unless the span is shorter: then no
-        // further than the span itself or the next expected signal photon. A seed a tenth of
-        // a window long, extrapolated two windows, took noise photons whose posterior the
-        // widened band made a coin flip, and bent onto them (a LEO pass at 1 kHz: F1 0.086).
         let gap = pass.period / rate.max(1e-6);
-        let floor = (2.0 * w).min((b - a).max(gap));
-        let reach = floor.max((6.0 * gap).min(0.5 * (b - a)));
+        let reach = (2.0 * w).max((6.0 * gap).min(0.5 * (b - a)));
         let mut lo = pass.t.partition_point(|&x| x < a - reach);
         let mut hi = pass.t.partition_point(|&x| x <= b + reach);
         // Beyond it, as far as half the span, on to the farthest photon where the fit still
