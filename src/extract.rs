@@ -798,10 +798,9 @@ fn conclude(
 /// then written back in range polynomials. The labels are drawn before, from the growth's fit.
 fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Config) {
     let model = Model {
-        squared: pass.orbital,
         free: 0,
         evidence: STRONG_EVIDENCE,
-        ..Model::upto(cfg.max_degree)
+        ..pass.model(cfg.max_degree)
     };
     for (members, track) in found.iter_mut() {
         let (a, b) = track.fit.span();
