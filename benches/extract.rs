@@ -2,7 +2,8 @@
 //! noise rate sets the size: `cargo bench --bench extract`. The GPU rows appear when an adapter
 //! exists. Hough stops at 10^4 photons (at 10^5 one extract takes half a minute here), and no
 //! row goes past 10^5: a single criterion sample at 10^6 photons takes minutes on two cores
-//! (see docs/performance.md for the larger runs, timed once).
+//! (see docs/performance.md for the larger runs, timed once). `issue scene` is the 60 s, 1 kHz,
+//! -20 dB scene of about 60 000 photons that issue 3 sizes its speed target by.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
@@ -75,5 +76,22 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The issue's size: 60 s at 1 kHz, -20 dB, about 60 000 photons (the `night` preset at
+/// P_s 1 % for a minute), VBSPC on the CPU from photons in memory to labels and trajectories.
+fn issue_scene(c: &mut Criterion) {
+    let mut sc = Scenario::preset("night").unwrap();
+    sc.duration = 60.0;
+    sc.ps = 0.01;
+    let sim = simulate(&sc);
+    let cfg = Config::default();
+    let mut g = c.benchmark_group("issue scene");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(sim.photons.len() as u64));
+    g.bench_function("vbspc cpu, 60 s at 1 kHz", |b| {
+        b.iter(|| Method::Vbspc(&CpuVote).run(&sim.photons, &cfg).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, issue_scene);
 criterion_main!(benches);
