@@ -11,6 +11,7 @@ use crate::fit::{
 };
 use crate::photons::Photons;
 use crate::stats::{band, chauvenet, ln_poisson_tail, mixture};
+use crate::track_before_detect::{self, Search};
 use crate::vote::{
     partner_ranges, VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS, MAX_CURV,
 };
@@ -107,7 +108,7 @@ pub(crate) struct Pass {
 }
 
 impl Pass {
-    fn new(photons: &Photons) -> Result<Pass> {
+    pub(crate) fn new(photons: &Photons) -> Result<Pass> {
         let n = photons.len();
         let mut idx: Vec<u32> = (0..n as u32).collect();
         idx.sort_by(|&a, &b| {
@@ -980,6 +981,23 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             break;
         }
         w = next;
+    }
+    // A target too faint for any window's votes can still stand out summed along its track.
+    if found.is_empty() {
+        let clock = Instant::now();
+        match track_before_detect::search(&pass, cfg) {
+            Search::Seed(seed) => {
+                if !seed.is_empty() && adopt(&pass, vec![seed], w, cfg, &mut found) {
+                    window = Some(w);
+                }
+            }
+            Search::TooLarge { cells, votes } => notes.push(format!(
+                "skipped the track-before-detect search: its grid would hold {cells:.1e} cells (at most {:.1e}) and cost {votes:.1e} votes (budget {:.1e}, --max-pairs); split the pass or narrow the gate",
+                track_before_detect::MAX_CELLS as f64,
+                cfg.max_pairs
+            )),
+        }
+        timings.push(("track-before-detect", clock.elapsed().as_secs_f64()));
     }
     if let Some(w) = window {
         let mut claimed = vec![false; pass.len()];

@@ -30,4 +30,5 @@ pub mod sim;
 pub mod stats;
 pub mod study;
 pub mod table;
+pub mod track_before_detect;
 pub mod vote;

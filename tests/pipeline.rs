@@ -66,6 +66,11 @@ fn each_scenario_class_is_found() {
             "{preset}: F1 {f1:.3} < {min_f1} ({n} targets)"
         );
     }
+    // -30 dB, found by the track-before-detect search (the window search finds nothing): F1
+    // 0.686 on this seed, the oracle's best band about 0.75; the preset's own seed 3 is one
+    // the search misses (docs/algorithm.md, known limits).
+    let (f1, n) = f1_of("m30db", Some(4), &CpuVote);
+    assert!(f1 >= 0.6, "m30db seed 4: F1 {f1:.3} ({n} targets)");
 }
 
 #[test]
