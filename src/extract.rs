@@ -27,7 +27,8 @@ pub struct Config {
     pub false_alarm: f64,
     /// Chance probability at which an anchor's vote makes it a core point.
     pub core_alpha: f64,
-    /// Fixed search window T (s); `None` = adaptive doubling from `min_pulses` pulse periods.
+    /// Fixed search window T (s); `None` = adaptive doubling from `min_pulses` pulse periods,
+    /// then, if nothing was found, the track-before-detect search.
     pub window: Option<f64>,
     /// The first adaptive window, in pulse periods.
     pub min_pulses: f64,
@@ -983,7 +984,9 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         w = next;
     }
     // A target too faint for any window's votes can still stand out summed along its track.
-    if found.is_empty() {
+    // A fixed window (`--window`, a study of accuracy against T) asks for that window's votes
+    // alone.
+    if found.is_empty() && cfg.window.is_none() {
         let clock = Instant::now();
         match track_before_detect::search(&pass, cfg) {
             Search::Seed(seed) => {

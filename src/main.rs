@@ -236,7 +236,7 @@ struct RunArgs {
     /// Probability that a noise-only pass reports a target.
     #[arg(long, default_value_t = Config::default().false_alarm)]
     false_alarm: f64,
-    /// Fixed search window T (s) instead of adaptive doubling.
+    /// Fixed search window T (s) instead of adaptive doubling; its votes alone (no track-before-detect search).
     #[arg(long)]
     window: Option<f64>,
     /// Photon pairs one vote may cost before the window stops doubling.
@@ -517,11 +517,12 @@ fn run(cli: Cli) -> Result<()> {
                         }
                     }
                     for (stage, s, n) in &stages {
-                        eprintln!("  {stage:<16} {:9.2} ms  ({n}x)", s * 1e3);
+                        eprintln!("  {stage:<20} {:9.2} ms  ({n}x)", s * 1e3);
                     }
                     let vote_s: f64 = stages.iter().filter(|x| x.0 == "vote").map(|x| x.1).sum();
                     eprintln!(
-                        "  pairs voted      {:.3e}  ({:.1} Mpairs/s over the vote stage)",
+                        "  {:<20} {:.3e}  ({:.1} Mpairs/s over the vote stage)",
+                        "pairs voted",
                         ex.pairs as f64,
                         ex.pairs as f64 / vote_s.max(1e-9) * 1e-6
                     );

@@ -71,6 +71,21 @@ fn each_scenario_class_is_found() {
     // the search misses (docs/algorithm.md, known limits).
     let (f1, n) = f1_of("m30db", Some(4), &CpuVote);
     assert!(f1 >= 0.6, "m30db seed 4: F1 {f1:.3} ({n} targets)");
+    // A fixed window asks for its own votes alone: at -30 dB they find nothing.
+    let sim = simulate(&Scenario {
+        seed: 4,
+        ..Scenario::preset("m30db").unwrap()
+    });
+    let fixed = Config {
+        window: Some(0.32),
+        ..Config::default()
+    };
+    let ex = extract(&sim.photons, &fixed, &CpuVote).unwrap();
+    assert!(
+        ex.tracks.is_empty(),
+        "{} tracks at T = 0.32 s",
+        ex.tracks.len()
+    );
 }
 
 #[test]
