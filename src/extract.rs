@@ -751,6 +751,33 @@ fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) 
     changed
 }
 
+/// The chain's seed, grown, against the track that shares the most photons with it: it
+/// replaces that track where it explains more photons (a track grown from a local seed can
+/// follow the target for part of the pass and bend onto noise past it).
+fn contest(pass: &Pass, found: &mut [(Vec<usize>, Track)], seed: &[usize], w: f64, cfg: &Config) {
+    let shared = |members: &[usize]| {
+        seed.iter()
+            .filter(|i| members.binary_search(i).is_ok())
+            .count()
+    };
+    let Some((n, k)) = found
+        .iter()
+        .enumerate()
+        .map(|(k, (m, _))| (shared(m), k))
+        .max_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)))
+    else {
+        return;
+    };
+    if n == 0 {
+        return;
+    }
+    if let Some(regrown) = grow(pass, seed, w, cfg) {
+        if in_band(pass, &regrown.1, cfg) > in_band(pass, &found[k].1, cfg) {
+            found[k] = regrown;
+        }
+    }
+}
+
 /// Two tracks where most photons of the weaker lie on the stronger's fit are one target found
 /// twice (after refinement both can follow it): the weaker goes. Crossing tracks share only
 /// the photons near the crossing and stay.
@@ -983,22 +1010,29 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         }
         w = next;
     }
-    // A target too faint for any window's votes can still stand out summed along its track.
-    // A fixed window (`--window`, a study of accuracy against T) asks for that window's votes
-    // alone.
-    if found.is_empty() && cfg.window.is_none() {
+    // A target too faint for any window's votes can still stand out summed along its track,
+    // and a track the windows found can have bent onto noise past part of it: the chain's seed
+    // is adopted where nothing was found, and contests the track it overlaps where something
+    // was. A fixed window (`--window`, a study of accuracy against T) asks for that window's
+    // votes alone.
+    let mut chain = Vec::new();
+    if cfg.window.is_none() {
         let clock = Instant::now();
         match track_before_detect::search(&pass, cfg) {
-            Search::Seed(seed) => {
-                if !seed.is_empty() && adopt(&pass, vec![seed], w, cfg, &mut found) {
-                    window = Some(w);
-                }
-            }
-            Search::TooLarge { cells, votes } => notes.push(format!(
+            Search::Seed(seed) => chain = seed,
+            // Where nothing was found the user should know a search was left out.
+            Search::TooLarge { cells, votes } if found.is_empty() => notes.push(format!(
                 "skipped the track-before-detect search: its grid would hold {cells:.1e} cells (at most {:.1e}) and cost {votes:.1e} votes (budget {:.1e}, --max-pairs); split the pass or narrow the gate",
                 track_before_detect::MAX_CELLS as f64,
                 cfg.max_pairs
             )),
+            Search::TooLarge { .. } => {}
+        }
+        if found.is_empty()
+            && !chain.is_empty()
+            && adopt(&pass, vec![chain.clone()], w, cfg, &mut found)
+        {
+            window = Some(w);
         }
         timings.push(("track-before-detect", clock.elapsed().as_secs_f64()));
     }
@@ -1008,6 +1042,9 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             claimed[i] = true;
         }
         pass.rho = pass.noise_density(claimed.iter().filter(|&&c| !c).count());
+        if !chain.is_empty() {
+            contest(&pass, &mut found, &chain, w, cfg);
+        }
         // Until no track changes (a safety cap: each round only ever gains photons).
         for _ in 0..4 {
             if !refine(&pass, &mut found, w, cfg) {

@@ -231,9 +231,9 @@ fn best_chain(
     let mut history: Vec<Vec<u32>> = Vec::new();
     let mut total: Vec<u32> = score[0].clone();
     for own in &score[1..] {
-        let next: Vec<u32> = (0..n_s)
+        let rows: Vec<Vec<u32>> = (0..n_s)
             .into_par_iter()
-            .flat_map_iter(|s| {
+            .map(|s| {
                 let mut best = vec![0u32; n_m];
                 for (p, shift) in sources(s) {
                     let (from, to, q0) = span(shift);
@@ -242,11 +242,13 @@ fn best_chain(
                         *b = (*b).max(x);
                     }
                 }
-                best.into_iter()
-                    .zip(&own[s * n_m..(s + 1) * n_m])
-                    .map(|(b, &o)| b + o)
+                for (b, &o) in best.iter_mut().zip(&own[s * n_m..(s + 1) * n_m]) {
+                    *b += o;
+                }
+                best
             })
             .collect();
+        let next = rows.concat();
         if keep {
             history.push(total);
         }
