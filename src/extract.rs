@@ -1013,10 +1013,15 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     // A target too faint for any window's votes can still stand out summed along its track,
     // and a track the windows found can have bent onto noise past part of it: the chain's seed
     // is adopted where nothing was found, and contests the track it overlaps where something
-    // was. A fixed window (`--window`, a study of accuracy against T) asks for that window's
+    // was. The chain follows the strongest target; a found track dense enough that every
+    // block surely holds its photons had evidence everywhere, and the chain would only follow
+    // it. A fixed window (`--window`, a study of accuracy against T) asks for that window's
     // votes alone.
+    let dense = found
+        .iter()
+        .any(|(m, _)| track_before_detect::dense(m.len()));
     let mut chain = Vec::new();
-    if cfg.window.is_none() {
+    if cfg.window.is_none() && !dense {
         let clock = Instant::now();
         match track_before_detect::search(&pass, cfg) {
             Search::Seed(seed) => chain = seed,

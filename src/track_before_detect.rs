@@ -35,6 +35,15 @@ const BLOCKS: usize = 32;
 /// acceleration a block's line still follows.
 const MAX_TURN: i64 = 4;
 
+/// Whether a track of `n` photons is one that every block surely holds some of: with
+/// `n / BLOCKS` a block on average, the chance that any block holds none is
+/// `BLOCKS e^(-n / BLOCKS)`, below 1 % here. Such a track had evidence all along; the chain,
+/// which follows the strongest target, would follow it.
+pub(crate) fn dense(n: usize) -> bool {
+    let blocks = BLOCKS as f64;
+    n as f64 >= blocks * (100.0 * blocks).ln()
+}
+
 /// Reweighted fits of the chain's curve.
 const SMOOTH_ROUNDS: usize = 8;
 
