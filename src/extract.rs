@@ -28,7 +28,7 @@ pub struct Config {
     /// Chance probability at which an anchor's vote makes it a core point.
     pub core_alpha: f64,
     /// Fixed search window T (s); `None` = adaptive doubling from `min_pulses` pulse periods,
-    /// then, if nothing was found, the track-before-detect search.
+    /// then the track-before-detect search.
     pub window: Option<f64>,
     /// The first adaptive window, in pulse periods.
     pub min_pulses: f64,
@@ -1033,11 +1033,12 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             )),
             Search::TooLarge { .. } => {}
         }
-        if found.is_empty()
-            && !chain.is_empty()
-            && adopt(&pass, vec![chain.clone()], w, cfg, &mut found)
-        {
-            window = Some(w);
+        if found.is_empty() {
+            if !chain.is_empty() && adopt(&pass, vec![chain.clone()], w, cfg, &mut found) {
+                window = Some(w);
+            }
+            // Adopted or refused, it has nothing left to contest.
+            chain.clear();
         }
         timings.push(("track-before-detect", clock.elapsed().as_secs_f64()));
     }

@@ -1,6 +1,9 @@
 //! Track-before-detect: evidence summed along a whole track, for a target too faint for any
 //! window's votes (at -30 dB an anchor's few signal partners do not lift its score above the
-//! null's). `extract` runs it when the window search found nothing.
+//! null's), or for the rest of a sparse track that the windows' growth followed for part of the
+//! pass and then bent onto noise. `extract` adopts its seed when the window search found
+//! nothing and otherwise lets it contest the track it overlaps (unless a found track is
+//! `dense`).
 //!
 //! The pass is cut into `BLOCKS` blocks of length `L`. In each block every photon votes, for
 //! every slope `v_s = (s - half_s) dv`, the bin `m = floor((y - y_lo - v_s (t - tau)) / dy)` of
@@ -12,8 +15,8 @@
 //! `|turn| <= MAX_TURN`. Dynamic programming finds the chain with the largest summed score. A
 //! curve refitted through its photons, reweighted by the signal-noise mixture, gives the seed:
 //! the photons within two jitters of it. The growth then fits the seed and tests it for
-//! significance as any other seed (section 8 of `docs/algorithm.md`): the chain's own score
-//! decides nothing.
+//! significance as any other seed (section 8 of `docs/algorithm.md`), or, contesting, keeps it
+//! only where it explains more photons: the chain's own score decides nothing.
 //!
 //! Integer counts, integer sums and a fixed tie order (the lowest turn, then the lowest cell)
 //! make the result independent of the thread count.
