@@ -808,15 +808,15 @@ fn drop_duplicates(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Conf
     });
 }
 
-/// Every method's last step: the labels from the growth's fits, then the polished trajectories.
+/// Every method's last step: the polished trajectories, then the labels from their photons.
 fn conclude(
     pass: &Pass,
     mut found: Vec<(Vec<usize>, Track)>,
     n: usize,
     cfg: &Config,
 ) -> (Vec<u32>, Vec<Track>) {
-    let labels = labels(pass, &found, n);
     polish(pass, &mut found, cfg);
+    let labels = labels(pass, &found, n);
     (labels, found.into_iter().map(|(_, t)| t).collect())
 }
 
@@ -824,7 +824,9 @@ fn conclude(
 /// posterior probability of being signal (the mixture of the track's spread and the noise
 /// density, as in the growth), so the noise photons its band must admit pull the fit less, and
 /// each term of its degree (and, in an orbital pass, the squared model) needing strong evidence,
-/// then written back in range polynomials. The labels are drawn before, from the growth's fit.
+/// then written back in range polynomials. A track's members become the photons of its last
+/// refit where signal is more likely than noise (posterior >= 1/2): the labels then belong to the
+/// written trajectory, whose fit is better than the growth's where noise is dense (-30 dB).
 fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Config) {
     let model = Model {
         free: 0,
@@ -863,6 +865,12 @@ fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Config) {
             match fit_piecewise(&t, &r, Some(&m.w), model, 2 * (cfg.max_degree + 2)) {
                 Some(fit) => {
                     track.fit = fit;
+                    *members = near
+                        .iter()
+                        .zip(&m.w)
+                        .filter(|(_, &w)| w >= 0.5)
+                        .map(|(&i, _)| i)
+                        .collect();
                     fitted = (t, r, m.w);
                 }
                 None => break,
