@@ -1042,11 +1042,11 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             Search::TooLarge { .. } => {}
         }
         if found.is_empty() {
-            if !chain.is_empty() && adopt(&pass, vec![chain.clone()], w, cfg, &mut found) {
+            // Adopted or refused, it has nothing left to contest.
+            let seed = std::mem::take(&mut chain);
+            if !seed.is_empty() && adopt(&pass, vec![seed], w, cfg, &mut found) {
                 window = Some(w);
             }
-            // Adopted or refused, it has nothing left to contest.
-            chain.clear();
         }
         timings.push(("track-before-detect", clock.elapsed().as_secs_f64()));
     }

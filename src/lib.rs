@@ -2,9 +2,8 @@
 //!
 //! Data flows one way: input ([`table`], [`crd`]) -> [`photons::Photons`] -> windows and votes
 //! ([`vote`], on the CPU or the GPU) -> core points, seeds and tracks ([`extract`], [`fit`],
-//! [`stats`]; [`track_before_detect`] where no window finds one) -> labels and trajectories
-//! ([`output`]) -> figures ([`plot`]). Long tables go
-//! through [`blocks`]. [`sim`] and [`score`] make and judge
+//! [`stats`]; [`track_before_detect`] sums the evidence along whole tracks) -> labels and
+//! trajectories ([`output`]) -> figures ([`plot`]). Long tables go through [`blocks`]. [`sim`] and [`score`] make and judge
 //! synthetic passes. The baselines [`oc`] (O-C residuals) and [`hough`] (parametric Hough, on
 //! the CPU or the GPU) share the pass preparation and the growth and fit of [`extract`].
 
