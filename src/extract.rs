@@ -10,7 +10,7 @@ use crate::fit::{
     fit_bic, fit_piecewise, in_range_model, Model, Piecewise, Segment, STRONG_EVIDENCE,
 };
 use crate::photons::Photons;
-use crate::stats::{band, chauvenet, ln_poisson_tail, mixture};
+use crate::stats::{band, chauvenet, f1_cut, ln_poisson_tail, mixture};
 use crate::track_before_detect::{self, Search};
 use crate::vote::{
     partner_ranges, VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS, MAX_CURV,
@@ -865,10 +865,11 @@ fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Config) {
             match fit_piecewise(&t, &r, Some(&m.w), model, 2 * (cfg.max_degree + 2)) {
                 Some(fit) => {
                     track.fit = fit;
+                    let cut = f1_cut(&m.w);
                     *members = near
                         .iter()
                         .zip(&m.w)
-                        .filter(|(_, &w)| w >= 0.5)
+                        .filter(|(_, &w)| w >= cut)
                         .map(|(&i, _)| i)
                         .collect();
                     fitted = (t, r, m.w);

@@ -133,6 +133,27 @@ pub fn mixture(
     Mixture { sigma, p, w }
 }
 
+/// The posterior cut that maximises the expected F1 of labelling the photons with `w >= cut`
+/// signal, taking each posterior as the chance that its photon is signal: for the k most
+/// probable, E[TP] is their sum S_k and E[2 TP + FP + FN] is k + W (W = all posteriors), so the
+/// cut is the k-th posterior of the k maximising 2 S_k / (k + W). It lies near half the F1
+/// reached (a known property of F1-optimal cuts), so it is 1/2 where signal stands out and lower
+/// where it does not.
+pub fn f1_cut(w: &[f64]) -> f64 {
+    let mut sorted = w.to_vec();
+    sorted.sort_unstable_by(|a, b| b.total_cmp(a));
+    let total: f64 = sorted.iter().sum();
+    let (mut best, mut cut, mut s) = (0.0, f64::INFINITY, 0.0);
+    for (k, &x) in sorted.iter().enumerate() {
+        s += x;
+        let f1 = 2.0 * s / (k as f64 + 1.0 + total);
+        if f1 > best {
+            (best, cut) = (f1, x);
+        }
+    }
+    cut
+}
+
 /// Half-width of the band where the signal density `p N(0, sigma)` exceeds the noise density
 /// `rho`; `None` when it never does.
 pub fn band(sigma: f64, p: f64, rho: f64) -> Option<f64> {
@@ -177,6 +198,24 @@ mod tests {
         let m = mixture(&res, None, 200.0, 2.0, 0.02, true);
         assert!((m.sigma - 0.01).abs() < 0.003, "sigma {}", m.sigma);
         assert!((m.p - 0.5).abs() < 0.1, "p {}", m.p);
+    }
+
+    #[test]
+    fn the_f1_cut_admits_doubtful_photons_only_where_signal_is_faint() {
+        // Faint: ten at 0.9, ten at 0.4, a hundred at 0.1. Taking the 0.4s raises E[F1] from
+        // 18/33 to 26/43; taking the 0.1s too lowers it to 46/143.
+        let faint: Vec<f64> = [(0.9, 10), (0.4, 10), (0.1, 100)]
+            .iter()
+            .flat_map(|&(w, k)| std::iter::repeat(w).take(k))
+            .collect();
+        assert_eq!(f1_cut(&faint), 0.4);
+        // Sharp: ten at 0.99; two at 0.45 would lower E[F1] (0.929 -> 0.927), so they stay out.
+        let sharp: Vec<f64> = [(0.99, 10), (0.45, 2), (0.01, 50)]
+            .iter()
+            .flat_map(|&(w, k)| std::iter::repeat(w).take(k))
+            .collect();
+        assert_eq!(f1_cut(&sharp), 0.99);
+        assert_eq!(f1_cut(&[]), f64::INFINITY);
     }
 
     #[test]
