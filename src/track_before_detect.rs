@@ -47,6 +47,12 @@ pub(crate) fn dense(n: usize) -> bool {
     n as f64 >= blocks * (100.0 * blocks).ln()
 }
 
+/// Chains smoothed into seeds: those of the two turns with the largest totals. Measured on the
+/// acceptance generator's -30 dB seeds 1-12: one chain, mean F1/oracle 0.942 (two seeds at
+/// 0.74 and 0.81, their chains following a turn beside the target's and leaving it for the
+/// pass.s last seconds); two, 0.974 (one below 0.95, at 0.94).
+const TRIES: usize = 2;
+
 /// Reweighted fits of the chain's curve.
 const SMOOTH_ROUNDS: usize = 8;
 
@@ -160,17 +166,28 @@ pub(crate) fn search(pass: &Pass, cfg: &Config) -> Search {
     // A parabola's slope turns by the same amount every block, a cubic's by a slowly changing
     // one: a chain keeps one turn, give or take a bin a block, which leaves noise far fewer
     // chains to line up than any turn up to the largest would.
-    let turn = (-MAX_TURN..=MAX_TURN)
+    let mut turns: Vec<(u32, i64)> = (-MAX_TURN..=MAX_TURN)
         .map(|turn| (best_chain(&g, &score, turn, false).0, turn))
-        .reduce(|a, b| if b.0 > a.0 { b } else { a })
-        .map_or(0, |(_, turn)| turn);
-    let (_, chain) = best_chain(&g, &score, turn, true);
-    let on_chain: Vec<usize> = (0..pass.len())
-        .filter(|&i| {
-            chain[g.block_of(pass.t[i])].is_some_and(|(s, m)| g.bin(g.line(pass, i), s) == Some(m))
-        })
         .collect();
-    Search::Seed(smooth(pass, cfg, on_chain))
+    turns.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    // At -30 dB the target's turn and a neighbour's can score within a percent, and the one
+    // that scores more may follow the target over part of the pass only: the curve through
+    // each of the best `TRIES` chains is smoothed, and the one holding more photons wins.
+    let seeds = turns.iter().take(TRIES).map(|&(_, turn)| {
+        let (_, chain) = best_chain(&g, &score, turn, true);
+        let on_chain: Vec<usize> = (0..pass.len())
+            .filter(|&i| {
+                chain[g.block_of(pass.t[i])]
+                    .is_some_and(|(s, m)| g.bin(g.line(pass, i), s) == Some(m))
+            })
+            .collect();
+        smooth(pass, cfg, on_chain)
+    });
+    Search::Seed(
+        seeds
+            .reduce(|a, b| if b.len() > a.len() { b } else { a })
+            .unwrap_or_default(),
+    )
 }
 
 /// The photons within two jitters of one curve through the chain's photons: the chain's cells
@@ -302,11 +319,10 @@ mod tests {
     use super::*;
     use crate::sim::{simulate, Scenario};
 
-    /// The crate's -30 dB preset (100 noise photons a pulse, 5 mm jitter), a seed whose chain
-    /// stays on the target to the pass's ends (seed 3's strays over its last 3 s).
-    fn faint() -> (Pass, Vec<bool>) {
+    /// The crate's -30 dB preset (100 noise photons a pulse, 5 mm jitter) at `seed`.
+    fn faint(seed: u64) -> (Pass, Vec<bool>) {
         let sim = simulate(&Scenario {
-            seed: 4,
+            seed,
             ..Scenario::preset("m30db").unwrap()
         });
         let pass = Pass::new(&sim.photons).unwrap();
@@ -327,23 +343,30 @@ mod tests {
 
     #[test]
     fn the_chain_follows_a_30_db_target() {
-        let (pass, signal) = faint();
-        let seed = seed_of(&pass);
-        let total = signal.iter().filter(|&&s| s).count();
-        let held = seed.iter().filter(|&&i| signal[i]).count();
-        // Measured: all 160 signal photons in a seed of 376 (the band of 2 J holds 0.13 noise
-        // photons a pulse).
-        assert!(held * 20 >= total * 19, "{held} of {total} signal photons");
-        assert!(
-            held * 3 >= seed.len(),
-            "{held} signal in a seed of {}",
-            seed.len()
-        );
+        // Seed 3's best-scoring chain leaves the target over the pass's last 3 s (its seed held
+        // 92 of 132 signal photons); the second turn's follows it to the end.
+        for sim_seed in [3, 4] {
+            let (pass, signal) = faint(sim_seed);
+            let seed = seed_of(&pass);
+            let total = signal.iter().filter(|&&s| s).count();
+            let held = seed.iter().filter(|&&i| signal[i]).count();
+            // Measured: seed 3 116 of 132 signal photons in a seed of 311, seed 4 all 160 in
+            // 376 (the band of 2 J holds 0.13 noise photons a pulse).
+            assert!(
+                held * 20 >= total * 17,
+                "seed {sim_seed}: {held} of {total} signal photons"
+            );
+            assert!(
+                held * 3 >= seed.len(),
+                "seed {sim_seed}: {held} signal in a seed of {}",
+                seed.len()
+            );
+        }
     }
 
     #[test]
     fn the_seed_does_not_depend_on_the_thread_count() {
-        let (pass, _) = faint();
+        let (pass, _) = faint(4);
         let run = |threads| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -356,7 +379,7 @@ mod tests {
 
     #[test]
     fn a_grid_too_large_is_refused() {
-        let (pass, _) = faint();
+        let (pass, _) = faint(4);
         let cfg = Config {
             jitter: 1e-4,
             ..Config::default()
