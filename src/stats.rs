@@ -202,19 +202,22 @@ mod tests {
 
     #[test]
     fn the_f1_cut_admits_doubtful_photons_only_where_signal_is_faint() {
+        let posteriors = |runs: &[(f64, usize)]| -> Vec<f64> {
+            runs.iter()
+                .flat_map(|&(w, k)| std::iter::repeat_n(w, k))
+                .collect()
+        };
         // Faint: ten at 0.9, ten at 0.4, a hundred at 0.1. Taking the 0.4s raises E[F1] from
         // 18/33 to 26/43; taking the 0.1s too lowers it to 46/143.
-        let faint: Vec<f64> = [(0.9, 10), (0.4, 10), (0.1, 100)]
-            .iter()
-            .flat_map(|&(w, k)| std::iter::repeat(w).take(k))
-            .collect();
-        assert_eq!(f1_cut(&faint), 0.4);
+        assert_eq!(
+            f1_cut(&posteriors(&[(0.9, 10), (0.4, 10), (0.1, 100)])),
+            0.4
+        );
         // Sharp: ten at 0.99; two at 0.45 would lower E[F1] (0.929 -> 0.927), so they stay out.
-        let sharp: Vec<f64> = [(0.99, 10), (0.45, 2), (0.01, 50)]
-            .iter()
-            .flat_map(|&(w, k)| std::iter::repeat(w).take(k))
-            .collect();
-        assert_eq!(f1_cut(&sharp), 0.99);
+        assert_eq!(
+            f1_cut(&posteriors(&[(0.99, 10), (0.45, 2), (0.01, 50)])),
+            0.99
+        );
         assert_eq!(f1_cut(&[]), f64::INFINITY);
     }
 
