@@ -808,15 +808,19 @@ fn drop_duplicates(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Conf
     });
 }
 
-/// Every method's last step: the polished trajectories, then the labels from their photons.
+/// Every method's last step: the polished trajectories, then the labels from their photons
+/// (timed as `polish+labels`).
 fn conclude(
     pass: &Pass,
     mut found: Vec<(Vec<usize>, Track)>,
     n: usize,
     cfg: &Config,
+    timings: &mut Vec<(&'static str, f64)>,
 ) -> (Vec<u32>, Vec<Track>) {
+    let clock = Instant::now();
     polish(pass, &mut found, cfg);
     let labels = labels(pass, &found, n);
+    timings.push(("polish+labels", clock.elapsed().as_secs_f64()));
     (labels, found.into_iter().map(|(_, t)| t).collect())
 }
 
@@ -825,61 +829,137 @@ fn conclude(
 /// density, as in the growth), so the noise photons its band must admit pull the fit less, and
 /// each term of its degree (and, in an orbital pass, the squared model) needing strong evidence,
 /// then written back in range polynomials. A track's members become the photons of its last
-/// refit where signal is more likely than noise (posterior >= 1/2): the labels then belong to the
-/// written trajectory, whose fit is better than the growth's where noise is dense (-30 dB).
+/// refit up to the expected-F1 cut: the labels then belong to the written trajectory, whose
+/// fit is better than the growth's where noise is dense (-30 dB).
+///
+/// The refit runs once for each largest degree, every one started from the growth's fit, and
+/// the mixture's own likelihood picks among them (a higher degree on strong evidence): the
+/// weighted least squares counts the noise photons near a fit as support for its terms, while
+/// under the mixture they count as noise wherever the curve passes.
 fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Config) {
+    for (members, track) in found.iter_mut() {
+        let tries: Vec<Polished> = (cfg.max_degree.min(1)..=cfg.max_degree)
+            .filter_map(|d| polish_at(pass, track, pass.model(d), 2 * (cfg.max_degree + 2)))
+            .collect();
+        match most_likely(pass, &tries) {
+            Some(best) => {
+                let (t, r, w) = &best.fitted;
+                track.fit = in_range_model(&best.fit, (t, r, w), cfg.max_degree);
+                *members = best.members.clone();
+            }
+            // Too few photons near it to refit: the growth's fit, written in range.
+            None => {
+                let t: Vec<f64> = members.iter().map(|&i| pass.t[i]).collect();
+                let r: Vec<f64> = members.iter().map(|&i| pass.r[i]).collect();
+                let w = vec![1.0; t.len()];
+                track.fit = in_range_model(&track.fit, (&t, &r, &w), cfg.max_degree);
+            }
+        }
+    }
+}
+
+/// One refit of a track's trajectory by [`polish`].
+struct Polished {
+    fit: Piecewise,
+    members: Vec<usize>,
+    /// The photons of the last refit `(t, r, w)`.
+    fitted: (Vec<f64>, Vec<f64>, Vec<f64>),
+    /// The last refit's mixture: signal photons per pulse and spread.
+    p: f64,
+    sigma: f64,
+}
+
+/// Three posterior-weighted refits of `track` under `model` (its degrees on strong evidence),
+/// segments of at least `min_n` photons; `None` where the first finds too few photons.
+fn polish_at(pass: &Pass, track: &Track, model: Model, min_n: usize) -> Option<Polished> {
     let model = Model {
         free: 0,
         evidence: STRONG_EVIDENCE,
-        ..pass.model(cfg.max_degree)
+        ..model
     };
-    for (members, track) in found.iter_mut() {
-        let (a, b) = track.fit.span();
-        let (lo, hi) = (
-            pass.t.partition_point(|&x| x < a),
-            pass.t.partition_point(|&x| x <= b),
+    let (a, b) = track.fit.span();
+    let (lo, hi) = (
+        pass.t.partition_point(|&x| x < a),
+        pass.t.partition_point(|&x| x <= b),
+    );
+    let mut fit = track.fit.clone();
+    let mut out: Option<Polished> = None;
+    for _ in 0..3 {
+        // Every photon within six spreads over the span: a signal photon the labels missed
+        // still counts, with its weight.
+        let near: Vec<usize> = (lo..hi)
+            .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= 6.0 * track.sigma)
+            .collect();
+        let t: Vec<f64> = near.iter().map(|&i| pass.t[i]).collect();
+        let r: Vec<f64> = near.iter().map(|&i| pass.r[i]).collect();
+        let res: Vec<f64> = (0..t.len()).map(|k| r[k] - fit.eval(t[k])).collect();
+        let m = mixture(
+            &res,
+            None,
+            pass.pulses_in(a, b),
+            pass.rho,
+            track.sigma,
+            true,
         );
-        // The photons the trajectory was last fitted to, and their weights.
-        let mut fitted = (
-            members.iter().map(|&i| pass.t[i]).collect::<Vec<f64>>(),
-            members.iter().map(|&i| pass.r[i]).collect::<Vec<f64>>(),
-            vec![1.0; members.len()],
-        );
-        for _ in 0..3 {
-            // Every photon within six spreads over the span: a signal photon the labels missed
-            // still counts, with its weight.
-            let near: Vec<usize> = (lo..hi)
-                .filter(|&i| (pass.r[i] - track.fit.eval(pass.t[i])).abs() <= 6.0 * track.sigma)
-                .collect();
-            let t: Vec<f64> = near.iter().map(|&i| pass.t[i]).collect();
-            let r: Vec<f64> = near.iter().map(|&i| pass.r[i]).collect();
-            let res: Vec<f64> = (0..t.len()).map(|k| r[k] - track.fit.eval(t[k])).collect();
-            let m = mixture(
-                &res,
-                None,
-                pass.pulses_in(a, b),
-                pass.rho,
-                track.sigma,
-                true,
-            );
-            match fit_piecewise(&t, &r, Some(&m.w), model, 2 * (cfg.max_degree + 2)) {
-                Some(fit) => {
-                    track.fit = fit;
-                    let cut = f1_cut(&m.w);
-                    *members = near
-                        .iter()
-                        .zip(&m.w)
-                        .filter(|(_, &w)| w >= cut)
-                        .map(|(&i, _)| i)
-                        .collect();
-                    fitted = (t, r, m.w);
-                }
-                None => break,
-            }
-        }
-        let (t, r, w) = &fitted;
-        track.fit = in_range_model(&track.fit, (t, r, w), cfg.max_degree);
+        let Some(next) = fit_piecewise(&t, &r, Some(&m.w), model, min_n) else {
+            break;
+        };
+        fit = next;
+        let cut = f1_cut(&m.w);
+        out = Some(Polished {
+            fit: fit.clone(),
+            members: near
+                .iter()
+                .zip(&m.w)
+                .filter(|(_, &w)| w >= cut)
+                .map(|(&i, _)| i)
+                .collect(),
+            fitted: (t, r, m.w),
+            p: m.p,
+            sigma: m.sigma,
+        });
     }
+    out
+}
+
+/// The refit with the smallest BIC of the mixture, a higher degree only on strong evidence.
+/// Every refit is scored on the same photons, those within six spreads of any of them, each of
+/// its photons with density `p N(e; 0, sigma) + rho`.
+fn most_likely<'a>(pass: &Pass, tries: &'a [Polished]) -> Option<&'a Polished> {
+    let near = |i: usize| {
+        tries
+            .iter()
+            .any(|c| (pass.r[i] - c.fit.eval(pass.t[i])).abs() <= 6.0 * c.sigma)
+    };
+    let (a, b) = tries.iter().fold((f64::MAX, f64::MIN), |(a, b), c| {
+        let (x, y) = c.fit.span();
+        (a.min(x), b.max(y))
+    });
+    let (lo, hi) = (
+        pass.t.partition_point(|&x| x < a),
+        pass.t.partition_point(|&x| x <= b),
+    );
+    let shared: Vec<usize> = (lo..hi).filter(|&i| near(i)).collect();
+    let norm = (2.0 * std::f64::consts::PI).sqrt();
+    let bic = |c: &Polished| {
+        let ll: f64 = shared
+            .iter()
+            .map(|&i| {
+                let e = (pass.r[i] - c.fit.eval(pass.t[i])) / c.sigma;
+                (c.p * (-0.5 * e * e).exp() / (norm * c.sigma) + pass.rho).ln()
+            })
+            .sum();
+        let k: usize = c.fit.segments.iter().map(|s| s.fit.poly.c.len()).sum();
+        -2.0 * ll + k as f64 * (shared.len().max(1) as f64).ln()
+    };
+    let mut best: Option<(&Polished, f64)> = None;
+    for c in tries {
+        let score = bic(c);
+        if best.is_none_or(|(_, s)| score < s - STRONG_EVIDENCE) {
+            best = Some((c, score));
+        }
+    }
+    best.map(|(c, _)| c)
 }
 
 /// Labels in input order: a track's photons within Chauvenet's limit for its count (beyond it
@@ -943,7 +1023,7 @@ pub(crate) fn extract_seeded(
     let mut found = Vec::new();
     adopt(&pass, seeds, w, cfg, &mut found);
     timings.push(("cluster+fit", clock.elapsed().as_secs_f64()));
-    let (labels, tracks) = conclude(&pass, found, photons.len(), cfg);
+    let (labels, tracks) = conclude(&pass, found, photons.len(), cfg, &mut timings);
     Ok(Extraction {
         labels,
         tracks,
@@ -1068,7 +1148,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         }
         drop_duplicates(&pass, &mut found, cfg);
     }
-    let (labels, tracks) = conclude(&pass, found, photons.len(), cfg);
+    let (labels, tracks) = conclude(&pass, found, photons.len(), cfg, &mut timings);
     Ok(Extraction {
         labels,
         tracks,
