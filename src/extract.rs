@@ -605,8 +605,10 @@ fn significant(pass: &Pass, track: &Track, cfg: &Config) -> bool {
     // its length fit in the pass.
     let (first, last) = (pass.t[0], pass.t[pass.len() - 1]);
     let placements = (pass.pulses_in(first, last) / pass.pulses_in(a, b)).max(1.0);
-    let ln_trials =
-        (degree as f64 + 1.0) * cells.ln() * track.fit.segments.len() as f64 + placements.ln();
+    // The search tried every velocity and acceleration, whatever degree its find was fitted
+    // with: a flat chance alignment is no cheaper than a curved one.
+    let ln_trials = (degree.max(2) as f64 + 1.0) * cells.ln() * track.fit.segments.len() as f64
+        + placements.ln();
     ln_poisson_tail(n as u64, mu) < cfg.false_alarm.ln() - ln_trials
 }
 
