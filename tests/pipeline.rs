@@ -67,10 +67,13 @@ fn each_scenario_class_is_found() {
         );
     }
     // -30 dB, found by the track-before-detect search (the window search finds nothing): F1
-    // 0.686 on this seed, the oracle's best band about 0.75; the preset's own seed 3 is one
-    // the search misses (docs/algorithm.md, known limits).
-    let (f1, n) = f1_of("m30db", Some(4), &CpuVote);
-    assert!(f1 >= 0.6, "m30db seed 4: F1 {f1:.3} ({n} targets)");
+    // 0.730 on the preset's seed 3 and 0.714 on seed 4, the oracle's best band about 0.75.
+    // Seed 3's best-scoring chain leaves the target for the pass's last 3 s; it went unfound (F1
+    // 0) until the second turn's chain was smoothed too.
+    for seed in [3, 4] {
+        let (f1, n) = f1_of("m30db", Some(seed), &CpuVote);
+        assert!(f1 >= 0.6, "m30db seed {seed}: F1 {f1:.3} ({n} targets)");
+    }
     // A fixed window asks for its own votes alone: at -30 dB they find nothing.
     let sim = simulate(&Scenario {
         seed: 4,
