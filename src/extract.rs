@@ -755,8 +755,16 @@ fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) 
 
 /// The chain's seed, grown, against the track that shares the most photons with it: it
 /// replaces that track where it explains more photons (a track grown from a local seed can
-/// follow the target for part of the pass and bend onto noise past it).
-fn contest(pass: &Pass, found: &mut [(Vec<usize>, Track)], seed: &[usize], w: f64, cfg: &Config) {
+/// follow the target for part of the pass and bend onto noise past it). A seed that shares no
+/// photon with any track is another target's, or noise's: adopted as any seed is, on
+/// significance. True where it was.
+fn contest(
+    pass: &Pass,
+    found: &mut Vec<(Vec<usize>, Track)>,
+    seed: Vec<usize>,
+    w: f64,
+    cfg: &Config,
+) -> bool {
     let shared = |members: &[usize]| {
         seed.iter()
             .filter(|i| members.binary_search(i).is_ok())
@@ -768,21 +776,30 @@ fn contest(pass: &Pass, found: &mut [(Vec<usize>, Track)], seed: &[usize], w: f6
         .map(|(k, (m, _))| (shared(m), k))
         .max_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)))
     else {
-        return;
+        return false;
     };
     if n == 0 {
-        return;
+        return adopt(pass, vec![seed], w, cfg, found);
     }
-    if let Some(regrown) = grow(pass, seed, w, cfg) {
+    if let Some(regrown) = grow(pass, &seed, w, cfg) {
         if in_band(pass, &regrown.1, cfg) > in_band(pass, &found[k].1, cfg) {
             found[k] = regrown;
         }
     }
+    false
 }
 
-/// Two tracks where most photons of the weaker lie on the stronger's fit are one target found
-/// twice (after refinement both can follow it): the weaker goes. Crossing tracks share only
-/// the photons near the crossing and stay.
+/// Refinement until no track changes (a safety cap: each round only ever gains photons), then
+/// the targets found twice dropped.
+fn settle(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cfg: &Config) {
+    for _ in 0..4 {
+        if !refine(pass, found, w, cfg) {
+            break;
+        }
+    }
+    drop_duplicates(pass, found, cfg);
+}
+
 fn drop_duplicates(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) {
     let strength: Vec<usize> = found.iter().map(|(_, t)| in_band(pass, t, cfg)).collect();
     let mut order: Vec<usize> = (0..found.len()).collect();
@@ -1104,7 +1121,9 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     // A target too faint for any window's votes can still stand out summed along its track,
     // and a track the windows found can have bent onto noise past part of it: the chain's seed
     // is adopted where nothing was found, and contests the track it overlaps where something
-    // was. The chain follows the strongest target; a found track dense enough that every
+    // was (or is adopted beside them where it overlaps none). The chain follows the strongest
+    // target, so after one that brought a target of its own the search runs again without
+    // the found targets' photons, for the next. A found track dense enough that every
     // block surely holds its photons had evidence everywhere, and the chain would only follow
     // it. A fixed window (`--window`, a study of accuracy against T) asks for that window's
     // votes alone.
@@ -1112,9 +1131,12 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         .iter()
         .any(|(m, _)| track_before_detect::dense(m.len()));
     let mut chain = Vec::new();
+    // Whether the last chain brought a target of its own: then the next strongest may be
+    // another's, and the search goes on without the found targets' photons.
+    let mut more = false;
     if cfg.window.is_none() && !dense {
         let clock = Instant::now();
-        match track_before_detect::search(&pass, cfg) {
+        match track_before_detect::search(&pass, cfg, &vec![false; pass.len()]) {
             Search::Seed(seed) => chain = seed,
             // Where nothing was found the user should know a search was left out.
             Search::TooLarge { cells, votes } if found.is_empty() => notes.push(format!(
@@ -1129,6 +1151,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             let seed = std::mem::take(&mut chain);
             if !seed.is_empty() && adopt(&pass, vec![seed], w, cfg, &mut found) {
                 window = Some(w);
+                more = true;
             }
         }
         timings.push(("track-before-detect", clock.elapsed().as_secs_f64()));
@@ -1140,15 +1163,26 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         }
         pass.rho = pass.noise_density(claimed.iter().filter(|&&c| !c).count());
         if !chain.is_empty() {
-            contest(&pass, &mut found, &chain, w, cfg);
+            more = contest(&pass, &mut found, std::mem::take(&mut chain), w, cfg);
         }
-        // Until no track changes (a safety cap: each round only ever gains photons).
-        for _ in 0..4 {
-            if !refine(&pass, &mut found, w, cfg) {
-                break;
+        settle(&pass, &mut found, w, cfg);
+        while more && found.len() < cfg.max_targets {
+            let clock = Instant::now();
+            let mut taken = vec![false; pass.len()];
+            for &i in found.iter().flat_map(|(m, _)| m) {
+                taken[i] = true;
             }
+            more = match track_before_detect::search(&pass, cfg, &taken) {
+                Search::Seed(seed) if !seed.is_empty() => {
+                    adopt(&pass, vec![seed], w, cfg, &mut found)
+                }
+                _ => false,
+            };
+            if more {
+                settle(&pass, &mut found, w, cfg);
+            }
+            timings.push(("track-before-detect", clock.elapsed().as_secs_f64()));
         }
-        drop_duplicates(&pass, &mut found, cfg);
     }
     let (labels, tracks) = conclude(&pass, found, photons.len(), cfg, &mut timings);
     Ok(Extraction {

@@ -3,7 +3,8 @@
 //! null's), or for the rest of a sparse track that the windows' growth followed for part of the
 //! pass and then bent onto noise. `extract` adopts its seed when the window search found
 //! nothing and otherwise lets it contest the track it overlaps (unless a found track is
-//! `dense`).
+//! `dense`); after a chain that brought a target of its own it searches again, the found
+//! targets' photons `taken` out, for the next.
 //!
 //! The pass is cut into `BLOCKS` blocks of length `L`. In each block every photon votes, for
 //! every slope `v_s = (s - half_s) dv`, the bin `m = floor((y - y_lo - v_s (t - tau)) / dy)` of
@@ -124,8 +125,9 @@ impl Grid {
     }
 }
 
-/// The strongest chain through the pass's photons, as a seed.
-pub(crate) fn search(pass: &Pass, cfg: &Config) -> Search {
+/// The strongest chain through the pass's photons, leaving out those `taken` (the photons of
+/// targets already found), as a seed.
+pub(crate) fn search(pass: &Pass, cfg: &Config, taken: &[bool]) -> Search {
     let g = Grid::new(pass, cfg);
     let cells = BLOCKS.saturating_mul(g.n_s).saturating_mul(g.n_m);
     // Each photon votes once per slope.
@@ -141,8 +143,10 @@ pub(crate) fn search(pass: &Pass, cfg: &Config) -> Search {
     let score: Vec<Vec<u32>> = (0..BLOCKS)
         .into_par_iter()
         .map(|k| {
-            let lines: Vec<(f64, f64)> =
-                (start[k]..start[k + 1]).map(|i| g.line(pass, i)).collect();
+            let lines: Vec<(f64, f64)> = (start[k]..start[k + 1])
+                .filter(|&i| !taken[i])
+                .map(|i| g.line(pass, i))
+                .collect();
             // Slope by slope, so that one row of the histogram stays in cache.
             let mut h = vec![0u32; g.n_s * g.n_m];
             for (s, row) in h.chunks_exact_mut(g.n_m).enumerate() {
@@ -177,11 +181,12 @@ pub(crate) fn search(pass: &Pass, cfg: &Config) -> Search {
         let (_, chain) = best_chain(&g, &score, turn, true);
         let on_chain: Vec<usize> = (0..pass.len())
             .filter(|&i| {
-                chain[g.block_of(pass.t[i])]
-                    .is_some_and(|(s, m)| g.bin(g.line(pass, i), s) == Some(m))
+                !taken[i]
+                    && chain[g.block_of(pass.t[i])]
+                        .is_some_and(|(s, m)| g.bin(g.line(pass, i), s) == Some(m))
             })
             .collect();
-        smooth(pass, cfg, on_chain)
+        smooth(pass, cfg, on_chain, taken)
     });
     Search::Seed(
         seeds
@@ -195,10 +200,10 @@ pub(crate) fn search(pass: &Pass, cfg: &Config) -> Search {
 /// a structure to follow. The curve is refitted from the photons near it, each weighted by its
 /// posterior probability of being signal (as the polish does), so chain cells that strayed
 /// from the track pull it less each round.
-fn smooth(pass: &Pass, cfg: &Config, chain: Vec<usize>) -> Vec<usize> {
+fn smooth(pass: &Pass, cfg: &Config, chain: Vec<usize>, taken: &[bool]) -> Vec<usize> {
     let pick = |fit: &Fit, band: f64| -> Vec<usize> {
         (0..pass.len())
-            .filter(|&i| (pass.r[i] - fit.poly.eval(pass.t[i])).abs() <= band)
+            .filter(|&i| !taken[i] && (pass.r[i] - fit.poly.eval(pass.t[i])).abs() <= band)
             .collect()
     };
     let fit_of = |set: &[usize], w: Option<&[f64]>| {
@@ -335,7 +340,7 @@ mod tests {
     }
 
     fn seed_of(pass: &Pass) -> Vec<usize> {
-        match search(pass, &Config::default()) {
+        match search(pass, &Config::default(), &vec![false; pass.len()]) {
             Search::Seed(seed) => seed,
             Search::TooLarge { cells, .. } => panic!("{cells} cells"),
         }
@@ -384,6 +389,8 @@ mod tests {
             jitter: 1e-4,
             ..Config::default()
         };
-        assert!(matches!(search(&pass, &cfg), Search::TooLarge { cells, .. } if cells > MAX_CELLS));
+        assert!(
+            matches!(search(&pass, &cfg, &vec![false; pass.len()]), Search::TooLarge { cells, .. } if cells > MAX_CELLS)
+        );
     }
 }

@@ -74,6 +74,23 @@ fn each_scenario_class_is_found() {
         let (f1, n) = f1_of("m30db", Some(seed), &CpuVote);
         assert!(f1 >= 0.6, "m30db seed {seed}: F1 {f1:.3} ({n} targets)");
     }
+    // Two targets too faint for the windows (-27 dB, 100 noise photons a pulse): the chain
+    // finds one, and the search again without its photons the other (F1 0.700; one target,
+    // 0.492, before the second search).
+    let two = Scenario {
+        seed: 4,
+        snr_db: Some(-27.0),
+        targets: vec![vec![16.0, -0.1, 0.01], vec![8.0, 0.25, -0.008]],
+        ..Scenario::preset("m30db").unwrap()
+    };
+    let sim = simulate(&two);
+    let ex = extract(&sim.photons, &Config::default(), &CpuVote).unwrap();
+    let f1 = classify(&sim.truth, &ex.labels).f1;
+    assert!(
+        ex.tracks.len() == 2 && f1 >= 0.6,
+        "two faint targets: F1 {f1:.3}, {} tracks",
+        ex.tracks.len()
+    );
     // A fixed window asks for its own votes alone: at -30 dB they find nothing.
     let sim = simulate(&Scenario {
         seed: 4,
