@@ -800,6 +800,9 @@ fn settle(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cfg: &Confi
     drop_duplicates(pass, found, cfg);
 }
 
+/// Two tracks where most photons of the weaker lie on the stronger's fit are one target found
+/// twice (after refinement both can follow it): the weaker goes. Crossing tracks share only
+/// the photons near the crossing and stay.
 fn drop_duplicates(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) {
     let strength: Vec<usize> = found.iter().map(|(_, t)| in_band(pass, t, cfg)).collect();
     let mut order: Vec<usize> = (0..found.len()).collect();

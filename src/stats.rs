@@ -137,8 +137,8 @@ pub fn mixture(
 /// signal, taking each posterior as the chance that its photon is signal: for the k most
 /// probable, E[TP] is their sum S_k and E[2 TP + FP + FN] is k + W (W = all posteriors), so the
 /// cut is the k-th posterior of the k maximising 2 S_k / (k + W). It lies near half the F1
-/// reached (a known property of F1-optimal cuts), so it is 1/2 where signal stands out and lower
-/// where it does not.
+/// reached (as an F1-optimal threshold on calibrated probabilities does: Lipton, Elkan and
+/// Naryanaswamy 2014), so it is near 1/2 where signal stands out and lower where it does not.
 pub fn f1_cut(w: &[f64]) -> f64 {
     let mut sorted = w.to_vec();
     sorted.sort_unstable_by(|a, b| b.total_cmp(a));
