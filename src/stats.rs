@@ -138,7 +138,7 @@ pub fn mixture(
 /// probable, E[TP] is their sum S_k and E[2 TP + FP + FN] is k + W (W = all posteriors), so the
 /// cut is the k-th posterior of the k maximising 2 S_k / (k + W). It lies near half the F1
 /// reached (as an F1-optimal threshold on calibrated probabilities does: Lipton, Elkan and
-/// Naryanaswamy 2014), so it is near 1/2 where signal stands out and lower where it does not.
+/// Narayanaswamy 2014), so it is near 1/2 where signal stands out and lower where it does not.
 pub fn f1_cut(w: &[f64]) -> f64 {
     let mut sorted = w.to_vec();
     sorted.sort_unstable_by(|a, b| b.total_cmp(a));
