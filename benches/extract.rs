@@ -3,7 +3,8 @@
 //! exists. Hough stops at 10^4 photons (at 10^5 one extract takes half a minute here), and no
 //! row goes past 10^5: a single criterion sample at 10^6 photons takes minutes on two cores
 //! (see docs/performance.md for the larger runs, timed once). `issue scene` is the 60 s, 1 kHz,
-//! -20 dB scene of about 60 000 photons that issue 3 sizes its speed target by.
+//! -20 dB scene of about 60 000 photons that issue 3 sizes its speed target by;
+//! `track-before-detect` times that search alone.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
@@ -93,5 +94,23 @@ fn issue_scene(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, issue_scene);
+/// The track-before-detect search alone (`docs/algorithm.md` section 10), where `extract` runs
+/// it: the -30 dB preset (150 000 photons, a target no window finds) and the noise-only preset
+/// (4 photons a pulse, nothing to find). Its cost follows its grid, about `(extent / J)^2`
+/// cells, more than the photon count.
+fn track_before_detect(c: &mut Criterion) {
+    let cfg = Config::default();
+    let mut g = c.benchmark_group("track-before-detect");
+    g.sample_size(10);
+    for preset in ["m30db", "noise"] {
+        let sim = simulate(&Scenario::preset(preset).unwrap());
+        g.throughput(Throughput::Elements(sim.photons.len() as u64));
+        g.bench_with_input(BenchmarkId::new("search", preset), &sim.photons, |b, p| {
+            b.iter(|| vbspc::track_before_detect::seed_of(p, &cfg).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, issue_scene, track_before_detect);
 criterion_main!(benches);

@@ -24,8 +24,10 @@
 
 use rayon::prelude::*;
 
+use crate::error::Result;
 use crate::extract::{Config, Pass};
 use crate::fit::{fit_bic, Fit};
+use crate::photons::Photons;
 use crate::stats::mixture;
 
 /// Blocks per pass, `L = D / 32`. Within a block a track is taken for straight: it stays
@@ -123,6 +125,18 @@ impl Grid {
         let m = (a - s as f64 * b).floor();
         (m >= 0.0 && m < self.n_m as f64).then_some(m as usize)
     }
+}
+
+/// The search on a pass of photons by itself, as `extract` first runs it after its windows:
+/// the strongest chain's seed, as input indices (empty where the chain found no curve), or
+/// `None` where the grid would be too large. For a look at where a faint track would lie, and
+/// for the search's bench.
+pub fn seed_of(photons: &Photons, cfg: &Config) -> Result<Option<Vec<usize>>> {
+    let pass = Pass::new(photons)?;
+    Ok(match search(&pass, cfg, &vec![false; pass.len()]) {
+        Search::Seed(seed) => Some(seed.iter().map(|&i| pass.idx[i] as usize).collect()),
+        Search::TooLarge { .. } => None,
+    })
 }
 
 /// The strongest chain through the pass's photons, leaving out those `taken` (the photons of
@@ -322,28 +336,18 @@ fn best_chain(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::{simulate, Scenario};
+    use crate::sim::{simulate, Scenario, Simulation};
 
     /// The crate's -30 dB preset (100 noise photons a pulse, 5 mm jitter) at `seed`.
-    fn faint(seed: u64) -> (Pass, Vec<bool>) {
-        let sim = simulate(&Scenario {
+    fn faint(seed: u64) -> Simulation {
+        simulate(&Scenario {
             seed,
             ..Scenario::preset("m30db").unwrap()
-        });
-        let pass = Pass::new(&sim.photons).unwrap();
-        let signal = pass
-            .idx
-            .iter()
-            .map(|&i| sim.truth[i as usize] != 0)
-            .collect();
-        (pass, signal)
+        })
     }
 
-    fn seed_of(pass: &Pass) -> Vec<usize> {
-        match search(pass, &Config::default(), &vec![false; pass.len()]) {
-            Search::Seed(seed) => seed,
-            Search::TooLarge { cells, .. } => panic!("{cells} cells"),
-        }
+    fn seed(sim: &Simulation) -> Vec<usize> {
+        seed_of(&sim.photons, &Config::default()).unwrap().unwrap()
     }
 
     #[test]
@@ -351,10 +355,10 @@ mod tests {
         // Seed 3's best-scoring chain leaves the target over the pass's last 3 s (its seed held
         // 92 of 132 signal photons); the second turn's follows it to the end.
         for sim_seed in [3, 4] {
-            let (pass, signal) = faint(sim_seed);
-            let seed = seed_of(&pass);
-            let total = signal.iter().filter(|&&s| s).count();
-            let held = seed.iter().filter(|&&i| signal[i]).count();
+            let sim = faint(sim_seed);
+            let seed = seed(&sim);
+            let total = sim.truth.iter().filter(|&&s| s != 0).count();
+            let held = seed.iter().filter(|&&i| sim.truth[i] != 0).count();
             // Measured: seed 3 116 of 132 signal photons in a seed of 311, seed 4 all 160 in
             // 376 (the band of 2 J holds 0.13 noise photons a pulse).
             assert!(
@@ -370,27 +374,52 @@ mod tests {
     }
 
     #[test]
+    fn photons_taken_neither_vote_nor_join_the_seed() {
+        // With the target's photons taken out the chain has only noise to follow: had they
+        // still voted, its curve would lie on the target's again, with the same noise photons
+        // beside it.
+        let sim = faint(4);
+        let pass = Pass::new(&sim.photons).unwrap();
+        let cfg = Config::default();
+        let seed = |taken: &[bool]| match search(&pass, &cfg, taken) {
+            Search::Seed(seed) => seed,
+            Search::TooLarge { .. } => panic!("grid too large"),
+        };
+        let signal: Vec<bool> = pass
+            .idx
+            .iter()
+            .map(|&i| sim.truth[i as usize] != 0)
+            .collect();
+        let first = seed(&vec![false; pass.len()]);
+        let next = seed(&signal);
+        let again = next.iter().filter(|i| first.contains(i)).count();
+        assert!(!next.is_empty() && next.iter().all(|&i| !signal[i]));
+        assert!(
+            again * 10 < next.len(),
+            "{again} of {} seen before",
+            next.len()
+        );
+    }
+
+    #[test]
     fn the_seed_does_not_depend_on_the_thread_count() {
-        let (pass, _) = faint(4);
+        let sim = faint(4);
         let run = |threads| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .unwrap();
-            pool.install(|| seed_of(&pass))
+            pool.install(|| seed(&sim))
         };
         assert_eq!(run(1), run(3));
     }
 
     #[test]
     fn a_grid_too_large_is_refused() {
-        let (pass, _) = faint(4);
         let cfg = Config {
             jitter: 1e-4,
             ..Config::default()
         };
-        assert!(
-            matches!(search(&pass, &cfg, &vec![false; pass.len()]), Search::TooLarge { cells, .. } if cells > MAX_CELLS)
-        );
+        assert_eq!(seed_of(&faint(4).photons, &cfg).unwrap(), None);
     }
 }
