@@ -20,7 +20,7 @@ use vbspc::score::{classify, with_trajectories, Score};
 use vbspc::sim::{simulate, Scenario, Simulation};
 use vbspc::study;
 use vbspc::table;
-use vbspc::vote::VoteBackend;
+use vbspc::vote::{VoteBackend, MAX_CURV};
 
 #[derive(Parser)]
 #[command(
@@ -245,6 +245,18 @@ struct RunArgs {
     /// Largest polynomial degree per trajectory segment.
     #[arg(long, default_value_t = Config::default().max_degree)]
     max_degree: usize,
+    /// Chance probability at which a photon's vote makes it a core point.
+    #[arg(long, default_value_t = Config::default().core_alpha)]
+    core_alpha: f64,
+    /// The first adaptive search window, in pulse periods (at least 2).
+    #[arg(long, default_value_t = Config::default().min_pulses)]
+    min_pulses: f64,
+    /// Curvature (acceleration) offsets searched, in velocity bins (0 to 8).
+    #[arg(long, default_value_t = Config::default().max_curv)]
+    max_curv: u32,
+    /// Most targets reported per pass.
+    #[arg(long, default_value_t = Config::default().max_targets)]
+    max_targets: usize,
 }
 
 impl RunArgs {
@@ -269,13 +281,32 @@ impl RunArgs {
         if !(1..=5).contains(&self.max_degree) {
             return Err(Error::new("--max-degree must be 1 to 5"));
         }
+        if !(self.core_alpha > 0.0 && self.core_alpha < 1.0) {
+            return Err(Error::new("--core-alpha must lie between 0 and 1"));
+        }
+        // At least a pulse on each side of an anchor within the window's half.
+        if !(self.min_pulses.is_finite() && self.min_pulses >= 2.0) {
+            return Err(Error::new(format!(
+                "--min-pulses must be a number of at least 2, not {}",
+                self.min_pulses
+            )));
+        }
+        if self.max_curv > MAX_CURV {
+            return Err(Error::new(format!("--max-curv must be 0 to {MAX_CURV}")));
+        }
+        if self.max_targets == 0 {
+            return Err(Error::new("--max-targets must be at least 1"));
+        }
         Ok(Config {
             jitter: self.jitter,
             false_alarm: self.false_alarm,
+            core_alpha: self.core_alpha,
             window: self.window,
+            min_pulses: self.min_pulses,
+            max_curv: self.max_curv,
             max_degree: self.max_degree,
+            max_targets: self.max_targets,
             max_pairs: self.max_pairs,
-            ..Config::default()
         })
     }
 

@@ -418,6 +418,45 @@ fn extract_fails(name: &str, text: &str) -> String {
 }
 
 #[test]
+fn every_parameter_has_a_flag_and_a_bad_value_is_named() {
+    let d = scratch("flags");
+    let input = write(&d, "in.csv", "t,range\n0,1.0\n0.02,1.1\n");
+    let out = d.join("labels.csv");
+    for (flag, value) in [
+        ("--core-alpha", "1.5"),
+        ("--min-pulses", "1"),
+        ("--max-curv", "9"),
+        ("--max-targets", "0"),
+        ("--max-degree", "0"),
+        ("--false-alarm", "0"),
+        ("--jitter", "0"),
+        ("--max-pairs", "nan"),
+        ("--window", "0"),
+    ] {
+        let o = extract_cli(&input, &out, &[flag, value]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{flag} {value} was accepted");
+        assert!(err.contains(flag), "{flag} {value}: {err}");
+        assert!(!out.exists(), "{flag} {value}: an output was written");
+    }
+    let o = extract_cli(
+        &input,
+        &out,
+        &[
+            "--core-alpha",
+            "0.02",
+            "--min-pulses",
+            "8",
+            "--max-curv",
+            "2",
+            "--max-targets",
+            "3",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
 fn bad_input_names_the_file_line_and_column() {
     let e = extract_fails("missing", "t,rng\n1,2\n");
     assert!(e.contains("in.csv:1: field 'range'"), "{e}");
