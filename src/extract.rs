@@ -154,6 +154,11 @@ impl Pass {
         self.t.len()
     }
 
+    /// The photons (time order) with epochs in `[a, b]`.
+    pub fn within(&self, (a, b): (f64, f64)) -> std::ops::Range<usize> {
+        self.t.partition_point(|&x| x < a)..self.t.partition_point(|&x| x <= b)
+    }
+
     pub fn duration(&self) -> f64 {
         self.t[self.len() - 1] - self.t[0]
     }
@@ -652,6 +657,15 @@ fn merge_fragments(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cf
     }
 }
 
+/// Which photons (time order) the found tracks hold.
+fn claimed(pass: &Pass, found: &[(Vec<usize>, Track)]) -> Vec<bool> {
+    let mut claimed = vec![false; pass.len()];
+    for &i in found.iter().flat_map(|(m, _)| m) {
+        claimed[i] = true;
+    }
+    claimed
+}
+
 /// The tail every method shares: seeds (photon sets, time-order indices) grown into fitted
 /// tracks, tested for significance and merged into `found`. Says whether a track was added.
 fn adopt(
@@ -661,10 +675,7 @@ fn adopt(
     cfg: &Config,
     found: &mut Vec<(Vec<usize>, Track)>,
 ) -> bool {
-    let mut claimed = vec![false; pass.len()];
-    for &i in found.iter().flat_map(|(m, _)| m) {
-        claimed[i] = true;
-    }
+    let mut claimed = claimed(pass, found);
     let mut added = false;
     for seed in seeds {
         if found.len() >= cfg.max_targets {
@@ -693,10 +704,7 @@ fn adopt(
 /// Photons within the fixed significance band (two jitters) of a track's fit over its span:
 /// how well a trajectory explains the data, comparable between two candidates.
 fn in_band(pass: &Pass, track: &Track, cfg: &Config) -> usize {
-    let (a, b) = track.fit.span();
-    let lo = pass.t.partition_point(|&x| x < a);
-    let hi = pass.t.partition_point(|&x| x <= b);
-    (lo..hi)
+    pass.within(track.fit.span())
         .filter(|&i| (pass.r[i] - track.fit.eval(pass.t[i])).abs() <= 2.0 * cfg.jitter)
         .count()
 }
@@ -863,7 +871,7 @@ fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Config) {
         let tries: Vec<Polished> = (cfg.max_degree.min(1)..=cfg.max_degree)
             .filter_map(|d| polish_at(pass, track, pass.model(d), 2 * (cfg.max_degree + 2)))
             .collect();
-        match most_likely(pass, &tries) {
+        match most_likely(pass, track.fit.span(), &tries) {
             Some(best) => {
                 let (t, r, w) = &best.fitted;
                 track.fit = in_range_model(&best.fit, (t, r, w), cfg.max_degree);
@@ -899,43 +907,34 @@ fn polish_at(pass: &Pass, track: &Track, model: Model, min_n: usize) -> Option<P
         evidence: STRONG_EVIDENCE,
         ..model
     };
-    let (a, b) = track.fit.span();
-    let (lo, hi) = (
-        pass.t.partition_point(|&x| x < a),
-        pass.t.partition_point(|&x| x <= b),
-    );
-    let mut fit = track.fit.clone();
+    let span = track.fit.span();
     let mut out: Option<Polished> = None;
     for _ in 0..3 {
+        let fit = out.as_ref().map_or(&track.fit, |o| &o.fit);
         // Every photon within six spreads over the span: a signal photon the labels missed
         // still counts, with its weight.
-        let near: Vec<usize> = (lo..hi)
+        let near: Vec<usize> = pass
+            .within(span)
             .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= 6.0 * track.sigma)
             .collect();
         let t: Vec<f64> = near.iter().map(|&i| pass.t[i]).collect();
         let r: Vec<f64> = near.iter().map(|&i| pass.r[i]).collect();
         let res: Vec<f64> = (0..t.len()).map(|k| r[k] - fit.eval(t[k])).collect();
-        let m = mixture(
-            &res,
-            None,
-            pass.pulses_in(a, b),
-            pass.rho,
-            track.sigma,
-            true,
-        );
-        let Some(next) = fit_piecewise(&t, &r, Some(&m.w), model, min_n) else {
+        let pulses = pass.pulses_in(span.0, span.1);
+        let m = mixture(&res, None, pulses, pass.rho, track.sigma, true);
+        let Some(fit) = fit_piecewise(&t, &r, Some(&m.w), model, min_n) else {
             break;
         };
-        fit = next;
         let cut = f1_cut(&m.w);
+        let members = near
+            .iter()
+            .zip(&m.w)
+            .filter(|(_, &w)| w >= cut)
+            .map(|(&i, _)| i)
+            .collect();
         out = Some(Polished {
-            fit: fit.clone(),
-            members: near
-                .iter()
-                .zip(&m.w)
-                .filter(|(_, &w)| w >= cut)
-                .map(|(&i, _)| i)
-                .collect(),
+            fit,
+            members,
             fitted: (t, r, m.w),
             p: m.p,
             sigma: m.sigma,
@@ -945,23 +944,17 @@ fn polish_at(pass: &Pass, track: &Track, model: Model, min_n: usize) -> Option<P
 }
 
 /// The refit with the smallest BIC of the mixture, a higher degree only on strong evidence.
-/// Every refit is scored on the same photons, those within six spreads of any of them, each of
-/// its photons with density `p N(e; 0, sigma) + rho`.
-fn most_likely<'a>(pass: &Pass, tries: &'a [Polished]) -> Option<&'a Polished> {
-    let near = |i: usize| {
-        tries
-            .iter()
-            .any(|c| (pass.r[i] - c.fit.eval(pass.t[i])).abs() <= 6.0 * c.sigma)
-    };
-    let (a, b) = tries.iter().fold((f64::MAX, f64::MIN), |(a, b), c| {
-        let (x, y) = c.fit.span();
-        (a.min(x), b.max(y))
-    });
-    let (lo, hi) = (
-        pass.t.partition_point(|&x| x < a),
-        pass.t.partition_point(|&x| x <= b),
-    );
-    let shared: Vec<usize> = (lo..hi).filter(|&i| near(i)).collect();
+/// Every refit is scored on the same photons, those over the track's `span` within six spreads
+/// of any of them, each of its photons with density `p N(e; 0, sigma) + rho`.
+fn most_likely<'a>(pass: &Pass, span: (f64, f64), tries: &'a [Polished]) -> Option<&'a Polished> {
+    let shared: Vec<usize> = pass
+        .within(span)
+        .filter(|&i| {
+            tries
+                .iter()
+                .any(|c| (pass.r[i] - c.fit.eval(pass.t[i])).abs() <= 6.0 * c.sigma)
+        })
+        .collect();
     let norm = (2.0 * std::f64::consts::PI).sqrt();
     let bic = |c: &Polished| {
         let ll: f64 = shared
@@ -1160,22 +1153,15 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         timings.push(("track-before-detect", clock.elapsed().as_secs_f64()));
     }
     if let Some(w) = window {
-        let mut claimed = vec![false; pass.len()];
-        for &i in found.iter().flat_map(|(m, _)| m) {
-            claimed[i] = true;
-        }
-        pass.rho = pass.noise_density(claimed.iter().filter(|&&c| !c).count());
+        let free = claimed(&pass, &found).iter().filter(|&&c| !c).count();
+        pass.rho = pass.noise_density(free);
         if !chain.is_empty() {
             more = contest(&pass, &mut found, std::mem::take(&mut chain), w, cfg);
         }
         settle(&pass, &mut found, w, cfg);
         while more && found.len() < cfg.max_targets {
             let clock = Instant::now();
-            let mut taken = vec![false; pass.len()];
-            for &i in found.iter().flat_map(|(m, _)| m) {
-                taken[i] = true;
-            }
-            more = match track_before_detect::search(&pass, cfg, &taken) {
+            more = match track_before_detect::search(&pass, cfg, &claimed(&pass, &found)) {
                 Search::Seed(seed) if !seed.is_empty() => {
                     adopt(&pass, vec![seed], w, cfg, &mut found)
                 }
