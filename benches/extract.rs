@@ -4,7 +4,8 @@
 //! row goes past 10^5: a single criterion sample at 10^6 photons takes minutes on two cores
 //! (see docs/performance.md for the larger runs, timed once). `issue scene` is the 60 s, 1 kHz,
 //! -20 dB scene of about 60 000 photons that issue 3 sizes its speed target by;
-//! `track-before-detect` times that search alone.
+//! `track-before-detect` times that search alone, `faint scene` the whole extract where only it
+//! finds the target.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
@@ -112,5 +113,25 @@ fn track_before_detect(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, issue_scene, track_before_detect);
+/// The whole extract where only the track-before-detect search finds the target: the -30 dB
+/// preset, where after the chain's target the search runs once more for another.
+fn faint_scene(c: &mut Criterion) {
+    let sim = simulate(&Scenario::preset("m30db").unwrap());
+    let cfg = Config::default();
+    let mut g = c.benchmark_group("faint scene");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(sim.photons.len() as u64));
+    g.bench_function("vbspc cpu, m30db", |b| {
+        b.iter(|| Method::Vbspc(&CpuVote).run(&sim.photons, &cfg).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    bench,
+    issue_scene,
+    track_before_detect,
+    faint_scene
+);
 criterion_main!(benches);
