@@ -225,22 +225,29 @@ impl VoteBackend for CpuVote {
 /// off by at most one, stays outside). Where `half * bin_width > 2^16` that gap is too small
 /// and the integer path is used.
 ///
-/// Peak: the triangle sums are built only next to the bins that got votes, and reset there
-/// afterwards, so an anchor costs its partners, not its bins, until the scan. The scan visits
-/// curvature offsets in rank order; within one, either every bin (dense: a sum and a maximum
-/// the compiler vectorises, then the first bin reaching it) or only the bins next to a touched
-/// one (sparse: the rest score zero), keeping the smallest rank among equal scores.
+/// Peak: two ways, chosen before voting from the anchor's partner count (the most bins its
+/// votes can touch). Sparse, where few bins can get votes: the histogram lists the bins it
+/// touches, the triangle sums are built and reset next to those only, and the scan visits only
+/// their neighbours (the rest score zero), so an anchor costs its partners, not its bins.
+/// Dense, where most may: the votes go in without that bookkeeping (whose branch on a bin's
+/// first vote the processor cannot predict), one out of range into a spare bin, and the
+/// triangles, the scan (a sum and a maximum the compiler vectorises, then the first bin
+/// reaching it) and the reset cover every bin. Either way the scan visits curvature offsets in
+/// rank order and keeps the smallest rank among equal scores.
 pub struct FastAnchor {
-    /// Votes per bin, both sides; zero between anchors.
+    /// Votes per side, `n_bins` and a spare bin for the dense path's votes out of range; zero
+    /// between anchors.
     hist: Vec<u32>,
     /// `1 / (d * bin_width)` for `d` in `0..=half`.
     inv: Vec<f64>,
     /// Triangle sums per side, padded by `max_curv + 1` bins at each end so that every offset
     /// reads inside; zero between anchors.
     tri: [Vec<u32>; 2],
-    /// The bins each side's votes touched (each once).
+    /// The bins each side's votes touched (each once), on the sparse path.
     touched: [Vec<i32>; 2],
     exact: bool,
+    /// Whether the processor has AVX2 (x86-64 only), detected once.
+    avx2: bool,
 }
 
 /// `2^-20 - 1/2`: turns rounding to nearest into the floor (module doc of `FastAnchor`).
@@ -249,16 +256,23 @@ const BIAS: f64 = 1.0 / (1u64 << 20) as f64 - 0.5;
 /// complement, for any magnitude below `2^31` (no saturating cast on the hot path).
 const ROUND: f64 = (3u64 << 51) as f64;
 
-/// Bins a dense scan covers in the time the sparse scan spends on one touched bin (its three
-/// neighbours, read on both sides). On the 60 s kHz scene's windows (0.064 to 1.024 s) any value
-/// from 4 to 24 timed alike; sparse everywhere cost 1.5x at 1.024 s, dense everywhere 1.6x at
-/// 0.064 s.
-const SPARSE_COST: usize = 8;
+/// Bins the dense path covers in the time the sparse path spends on one partner, without and
+/// with AVX2. On the 60 s kHz scene's windows (0.016 to 0.256 s, `extract --window`): without,
+/// 2 was fastest or tied at every window (4 cost up to 1.2x at 0.032 and 0.128 s); with, 4 to
+/// 8 timed alike, and 1 (sparse at 0.256 s) cost 1.6x there.
+const SPARSE_COST: [usize; 2] = [2, 4];
+
+fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::arch::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
 
 /// The peak scan on its own: dense over every bin, or sparse over the touched bins' neighbours.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Scan {
-    /// Whichever costs less for the bins this anchor's votes touched.
+    /// Whichever costs less for this anchor's partner count.
     Auto,
     Dense,
     Sparse,
@@ -269,13 +283,15 @@ impl FastAnchor {
         let pad = p.max_curv as usize + 1;
         let len = p.n_bins as usize + 2 * pad;
         FastAnchor {
-            hist: vec![0; 2 * p.n_bins as usize],
+            // The reference path (not `exact`) uses the first `2 * n_bins` as its own layout.
+            hist: vec![0; 2 * (p.n_bins as usize + 1)],
             inv: (0..=p.half)
                 .map(|d| 1.0 / (d.max(1) as f64 * p.bin_width as f64))
                 .collect(),
             tri: [vec![0; len], vec![0; len]],
             touched: [Vec::new(), Vec::new()],
             exact: p.half as u64 * p.bin_width as u64 <= 1 << 16,
+            avx2: avx2(),
         }
     }
 
@@ -290,70 +306,114 @@ impl FastAnchor {
         a: usize,
         scan: Scan,
     ) -> (u32, u32) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is set only where the processor reports AVX2.
+            return unsafe { self.vote_avx2(p, input, a, scan) };
+        }
+        self.vote_on(p, input, a, scan)
+    }
+
+    /// The same code compiled for AVX2: the dense path's sums and maxima eight lanes wide, with
+    /// the unsigned maximum that baseline x86-64 (SSE2) lacks.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn vote_avx2(&mut self, p: &VoteParams, input: &VoteInput, a: usize, scan: Scan) -> (u32, u32) {
+        self.vote_on(p, input, a, scan)
+    }
+
+    #[inline(always)]
+    fn vote_on(&mut self, p: &VoteParams, input: &VoteInput, a: usize, scan: Scan) -> (u32, u32) {
         if !self.exact {
             anchor_histograms(p, input, a, &mut self.hist);
             return anchor_peak(p, &self.hist);
         }
-        self.histogram(p, input, a);
-        let touched = self.touched[0].len() + self.touched[1].len();
+        let r = input.part[a];
+        let partners = (r[1] - r[0] + r[3] - r[2]) as usize;
         let sparse = match scan {
             Scan::Dense => false,
             Scan::Sparse => true,
-            Scan::Auto => SPARSE_COST * touched < p.n_bins as usize,
+            Scan::Auto => SPARSE_COST[self.avx2 as usize] * partners < p.n_bins as usize,
         };
-        let best = if sparse {
-            self.sparse_peak(p)
+        if sparse {
+            self.histogram::<true>(p, input, a);
+            let best = self.sparse_peak(p);
+            self.reset(p);
+            best
         } else {
-            self.dense_peak(p)
-        };
-        self.reset(p);
-        best
+            self.histogram::<false>(p, input, a);
+            let best = self.dense_peak(p);
+            self.hist.fill(0);
+            self.tri.iter_mut().for_each(|t| t.fill(0));
+            best
+        }
     }
 
-    /// Votes anchor `a`'s partners into the (clear) histogram, lists the bins touched and adds
-    /// their triangles.
-    fn histogram(&mut self, p: &VoteParams, input: &VoteInput, a: usize) {
+    /// Votes anchor `a`'s partners into the (clear) histogram and builds their triangles: next
+    /// to the bins touched, which it lists (`SPARSE`), or over every bin.
+    #[inline(always)]
+    fn histogram<const SPARSE: bool>(&mut self, p: &VoteParams, input: &VoteInput, a: usize) {
         let nb = p.n_bins as usize;
         let pad = p.max_curv as usize + 1;
         let i = input.anchor[a] as usize;
         let (ti, yi) = (input.tq[i], input.yq[i]);
         let r = input.part[a];
         let (half, centre) = (p.half as i32, (nb / 2) as i32);
+        let (tq, yq, inv) = (&input.tq[..], &input.yq[..], &self.inv[..]);
         // The side fixes the sign of dt (before: negative), so it folds into constants.
         for (side, sign, lo, hi) in [(0, -1, r[0], r[1]), (1, 1, r[2], r[3])] {
-            let h = &mut self.hist[side * nb..(side + 1) * nb];
+            let h = &mut self.hist[side * (nb + 1)..][..nb + 1];
             let touched = &mut self.touched[side];
             let scale = half * sign;
             for j in lo as usize..hi as usize {
-                let d = ((input.tq[j] - ti) * sign) as usize;
-                let n = (input.yq[j] - yi) * scale;
-                let k = ((n as f64 * self.inv[d] + BIAS) + ROUND).to_bits() as i32 + centre;
-                if (k as u32) < nb as u32 {
-                    if h[k as usize] == 0 {
-                        touched.push(k);
+                let d = ((tq[j] - ti) * sign) as usize;
+                let n = (yq[j] - yi) * scale;
+                let k = ((n as f64 * inv[d] + BIAS) + ROUND).to_bits() as i32 + centre;
+                if SPARSE {
+                    if (k as u32) < nb as u32 {
+                        if h[k as usize] == 0 {
+                            touched.push(k);
+                        }
+                        h[k as usize] += 1;
                     }
-                    h[k as usize] += 1;
+                } else {
+                    // A negative bin is a large unsigned one: both ends go to the spare bin.
+                    h[(k as u32).min(nb as u32) as usize] += 1;
                 }
             }
             let t = &mut self.tri[side];
-            for &k in touched.iter() {
-                // h[k] adds to tri(k - 1), 2 tri(k) and tri(k + 1).
-                let (v, m) = (h[k as usize], pad + k as usize);
-                t[m - 1] += v;
-                t[m] += 2 * v;
-                t[m + 1] += v;
+            if SPARSE {
+                for &k in touched.iter() {
+                    // h[k] adds to tri(k - 1), 2 tri(k) and tri(k + 1).
+                    let (v, m) = (h[k as usize], pad + k as usize);
+                    t[m - 1] += v;
+                    t[m] += 2 * v;
+                    t[m + 1] += v;
+                }
+            } else {
+                // tri(m) = h[m - 1] + 2 h[m] + h[m + 1] for m in -1..=nb, h zero outside.
+                let (h0, h1, h2) = (&h[..nb - 2], &h[1..nb - 1], &h[2..nb]);
+                let inner = &mut t[pad + 1..pad + nb - 1];
+                for m in 0..nb - 2 {
+                    inner[m] = h0[m] + 2 * h1[m] + h2[m];
+                }
+                t[pad - 1] = h[0];
+                t[pad] = 2 * h[0] + h[1];
+                t[pad + nb - 1] = h[nb - 2] + 2 * h[nb - 1];
+                t[pad + nb] = h[nb - 1];
             }
         }
     }
 
-    /// Zeroes what the anchor's votes touched.
+    /// Zeroes what the sparse path's votes touched.
+    #[inline(always)]
     fn reset(&mut self, p: &VoteParams) {
         let nb = p.n_bins as usize;
         let pad = p.max_curv as usize + 1;
         for side in 0..2 {
             for &k in &self.touched[side] {
                 let m = pad + k as usize;
-                self.hist[side * nb + k as usize] = 0;
+                self.hist[side * (nb + 1) + k as usize] = 0;
                 self.tri[side][m - 1..=m + 1].fill(0);
             }
             self.touched[side].clear();
@@ -362,6 +422,7 @@ impl FastAnchor {
 
     /// Every bin of every offset until one reaches the two sides' maxima together (no offset
     /// can beat that).
+    #[inline(always)]
     fn dense_peak(&self, p: &VoteParams) -> (u32, u32) {
         let nb = p.n_bins as usize;
         let pad = p.max_curv as usize + 1;
@@ -387,6 +448,7 @@ impl FastAnchor {
 
     /// The same scan where only the bins next to a touched one can score; they are visited in
     /// any order, so equal scores keep the smaller rank explicitly.
+    #[inline(always)]
     fn sparse_peak(&self, p: &VoteParams) -> (u32, u32) {
         let nb = p.n_bins as i32;
         let pad = p.max_curv as i32 + 1;
@@ -417,10 +479,14 @@ impl FastAnchor {
                 }
             };
             for &k in &self.touched[0] {
-                (k - 1..=k + 1).for_each(|m| consider(m + c));
+                for m in k - 1..k + 2 {
+                    consider(m + c);
+                }
             }
             for &k in &self.touched[1] {
-                (k - 1..=k + 1).for_each(|m| consider(m - c));
+                for m in k - 1..k + 2 {
+                    consider(m - c);
+                }
             }
         }
         best
@@ -508,13 +574,18 @@ mod tests {
             for a in 0..n {
                 anchor_histograms(&p, &input, a, &mut hist);
                 let want = anchor_peak(&p, &hist);
-                for scan in [Scan::Auto, Scan::Dense, Scan::Sparse] {
-                    assert_eq!(
-                        fast.vote_with(&p, &input, a, scan),
-                        want,
-                        "round {round}, anchor {a}, {scan:?}, {p:?}"
-                    );
+                // Both builds where the processor has AVX2.
+                for avx2 in [fast.avx2, false] {
+                    fast.avx2 = avx2;
+                    for scan in [Scan::Auto, Scan::Dense, Scan::Sparse] {
+                        assert_eq!(
+                            fast.vote_with(&p, &input, a, scan),
+                            want,
+                            "round {round}, anchor {a}, {scan:?}, AVX2 {avx2}, {p:?}"
+                        );
+                    }
                 }
+                fast.avx2 = avx2();
             }
         }
     }
