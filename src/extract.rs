@@ -11,7 +11,7 @@ use crate::fit::{
 };
 use crate::photons::Photons;
 use crate::stats::{band, chauvenet, f1_cut, ln_poisson_tail, mixture};
-use crate::track_before_detect::{self, Search};
+use crate::track_before_detect::{self, Rigid, Search};
 use crate::vote::{
     partner_ranges, VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS, MAX_CURV,
 };
@@ -701,6 +701,28 @@ fn adopt(
     added
 }
 
+/// A search's seeds in turn: the chain's, and where the growth refuses it (or there is none),
+/// the rigid curve's, which must first beat the same search on scrambled pulses
+/// (`track_before_detect::rigid_seed`).
+fn adopt_search(
+    pass: &Pass,
+    seed: Vec<usize>,
+    rigid: Option<Rigid>,
+    taken: &[bool],
+    w: f64,
+    cfg: &Config,
+    found: &mut Vec<(Vec<usize>, Track)>,
+) -> bool {
+    if !seed.is_empty() && adopt(pass, vec![seed], w, cfg, found) {
+        return true;
+    }
+    let Some(rigid) = rigid else {
+        return false;
+    };
+    let seed = track_before_detect::rigid_seed(pass, cfg, taken, &rigid);
+    !seed.is_empty() && adopt(pass, vec![seed], w, cfg, found)
+}
+
 /// Photons within the fixed significance band (two jitters) of a track's fit over its span:
 /// how well a trajectory explains the data, comparable between two candidates.
 fn in_band(pass: &Pass, track: &Track, cfg: &Config) -> usize {
@@ -1132,8 +1154,10 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     let mut more = false;
     if cfg.window.is_none() && !dense {
         let clock = Instant::now();
-        match track_before_detect::search(&pass, cfg, &vec![false; pass.len()]) {
-            Search::Seed(seed) => chain = seed,
+        let none = vec![false; pass.len()];
+        let mut rigid = None;
+        match track_before_detect::search(&pass, cfg, &none) {
+            Search::Seed(seed, curve) => (chain, rigid) = (seed, curve),
             // Where nothing was found the user should know a search was left out.
             Search::TooLarge { cells, votes } if found.is_empty() => notes.push(format!(
                 "skipped the track-before-detect search: its grid would hold {cells:.1e} cells (at most {:.1e}) and cost {votes:.1e} votes (budget {:.1e}, --max-pairs); split the pass or narrow the gate",
@@ -1145,7 +1169,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         if found.is_empty() {
             // Adopted or refused, it has nothing left to contest.
             let seed = std::mem::take(&mut chain);
-            if !seed.is_empty() && adopt(&pass, vec![seed], w, cfg, &mut found) {
+            if adopt_search(&pass, seed, rigid, &none, w, cfg, &mut found) {
                 window = Some(w);
                 more = true;
             }
@@ -1161,11 +1185,12 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         settle(&pass, &mut found, w, cfg);
         while more && found.len() < cfg.max_targets {
             let clock = Instant::now();
-            more = match track_before_detect::search(&pass, cfg, &claimed(&pass, &found)) {
-                Search::Seed(seed) if !seed.is_empty() => {
-                    adopt(&pass, vec![seed], w, cfg, &mut found)
+            let taken = claimed(&pass, &found);
+            more = match track_before_detect::search(&pass, cfg, &taken) {
+                Search::Seed(seed, rigid) => {
+                    adopt_search(&pass, seed, rigid, &taken, w, cfg, &mut found)
                 }
-                _ => false,
+                Search::TooLarge { .. } => false,
             };
             if more {
                 settle(&pass, &mut found, w, cfg);

@@ -19,9 +19,17 @@
 //! significance as any other seed (section 8 of `docs/algorithm.md`), or, contesting, keeps it
 //! only where it explains more photons: the chain's own score decides nothing.
 //!
+//! A chain may step a slope bin aside in every block, and noise chains use that freedom: the
+//! best of them gains about a block's spread per block, and a target of some 140 photons at
+//! -30 dB can score no higher. So the chains ending at each turn's best cells are also
+//! replaced by the parabola through their cells and rescored rigidly (the cells it passes);
+//! the best rigid curve is the search's second seed, tried where the chain's is refused, and
+//! only if it beats the same search on the pass with its pulses scrambled (`rigid_seed`).
+//!
 //! Integer counts, integer sums and a fixed tie order (the lowest turn, then the lowest cell)
 //! make the result independent of the thread count.
 
+use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
 use crate::error::Result;
@@ -56,6 +64,16 @@ pub(crate) fn dense(n: usize) -> bool {
 /// pass.s last seconds); two, 0.974 (one below 0.95, at 0.94).
 const TRIES: usize = 2;
 
+/// Chains walked back per turn for the rigid curves, from end cells more than `SPREAD` cells
+/// apart in slope or offset. On the acceptance generator's -30 dB seeds 14, 20 and 35, where
+/// no chain's seed is found, 500 a turn put the target's parabola first (other counts were not
+/// tried); the walks and fits cost less than the dynamic programming.
+const ENDS: usize = 500;
+const SPREAD: i64 = 2;
+
+/// The null's best rigid scores that set its tail.
+const NULL_TAIL: usize = 50;
+
 /// Reweighted fits of the chain's curve.
 const SMOOTH_ROUNDS: usize = 8;
 
@@ -65,16 +83,25 @@ pub(crate) const MAX_CELLS: usize = 1 << 24;
 
 /// What one search gives.
 pub(crate) enum Search {
-    /// The photons (time-order indices) of the strongest chain's curve; empty if none.
-    Seed(Vec<usize>),
+    /// The photons (time-order indices) of the strongest chain's curve (empty if none), and
+    /// the rigid curve that scores most, for `rigid_seed` where the chain's seed is refused.
+    Seed(Vec<usize>, Option<Rigid>),
     /// The grid would hold this many cells, more than `MAX_CELLS` (a wide gate over a long
     /// pass), or its votes would cost more than `max_pairs`.
     TooLarge { cells: usize, votes: f64 },
 }
 
+/// A parabola held rigid through the blocks (ranges as the votes see them, `Pass::y`) and its
+/// summed score.
+pub(crate) struct Rigid {
+    score: u32,
+    curve: Parabola,
+}
+
 /// The grid: blocks, slopes and offsets.
 struct Grid {
     t0: f64,
+    y_lo: f64,
     block: f64,
     dy: f64,
     dv: f64,
@@ -95,6 +122,7 @@ impl Grid {
         let half_s = (2.0 * extent / duration / dv).ceil() as i64;
         Grid {
             t0: pass.t[0],
+            y_lo: pass.y_lo,
             block,
             dy,
             dv,
@@ -108,16 +136,16 @@ impl Grid {
         (((t - self.t0) / self.block) as usize).min(BLOCKS - 1)
     }
 
+    fn centre(&self, k: usize) -> f64 {
+        self.t0 + (k as f64 + 0.5) * self.block
+    }
+
     /// A photon's offset at its block's centre as a function of the slope index `s`:
     /// `a - s b`, in offset bins.
-    fn line(&self, pass: &Pass, i: usize) -> (f64, f64) {
-        let k = self.block_of(pass.t[i]);
-        let dt = pass.t[i] - (self.t0 + (k as f64 + 0.5) * self.block);
+    fn line(&self, t: f64, y: f64) -> (f64, f64) {
+        let dt = t - self.centre(self.block_of(t));
         let b = self.dv * dt / self.dy;
-        (
-            (pass.y[i] - pass.y_lo) / self.dy + self.half_s as f64 * b,
-            b,
-        )
+        ((y - self.y_lo) / self.dy + self.half_s as f64 * b, b)
     }
 
     /// The offset bin on slope `s` of a photon's line, if inside the grid.
@@ -134,13 +162,13 @@ impl Grid {
 pub fn seed_of(photons: &Photons, cfg: &Config) -> Result<Option<Vec<usize>>> {
     let pass = Pass::new(photons)?;
     Ok(match search(&pass, cfg, &vec![false; pass.len()]) {
-        Search::Seed(seed) => Some(seed.iter().map(|&i| pass.idx[i] as usize).collect()),
+        Search::Seed(seed, _) => Some(seed.iter().map(|&i| pass.idx[i] as usize).collect()),
         Search::TooLarge { .. } => None,
     })
 }
 
 /// The strongest chain through the pass's photons, leaving out those `taken` (the photons of
-/// targets already found), as a seed.
+/// targets already found), as a seed, and the best rigid curve.
 pub(crate) fn search(pass: &Pass, cfg: &Config, taken: &[bool]) -> Search {
     let g = Grid::new(pass, cfg);
     let cells = BLOCKS.saturating_mul(g.n_s).saturating_mul(g.n_m);
@@ -149,17 +177,79 @@ pub(crate) fn search(pass: &Pass, cfg: &Config, taken: &[bool]) -> Search {
     if cells > MAX_CELLS || votes > cfg.max_pairs {
         return Search::TooLarge { cells, votes };
     }
+    let score = block_scores(&g, pass, &pass.y, taken);
+    // A parabola's slope turns by the same amount every block, a cubic's by a slowly changing
+    // one: a chain keeps one turn, give or take a bin a block, which leaves noise far fewer
+    // chains to line up than any turn up to the largest would.
+    let mut totals_of = Vec::new();
+    let mut turns: Vec<Turn> = (-MAX_TURN..=MAX_TURN)
+        .map(|turn| {
+            totals(&g, &score, turn, &mut totals_of);
+            let totals = &totals_of;
+            let last = &totals[BLOCKS - 1];
+            let cell = (0..last.len())
+                .max_by(|&a, &b| last[a].cmp(&last[b]).then(b.cmp(&a)))
+                .unwrap_or(0);
+            Turn {
+                turn,
+                best: last[cell],
+                chain: walk(&g, &score, totals, turn, cell),
+                rigid: rigid_curves(&g, &score, totals, turn),
+            }
+        })
+        .collect();
+    // The first best, in turn order among equal scores.
+    let rigid = turns
+        .iter()
+        .flat_map(|t| &t.rigid)
+        .fold(None, |best: Option<&(u32, Parabola)>, c| match best {
+            Some(b) if b.0 >= c.0 => Some(b),
+            _ => Some(c),
+        })
+        .map(|&(score, curve)| Rigid { score, curve });
+    turns.sort_by(|a, b| b.best.cmp(&a.best).then(a.turn.cmp(&b.turn)));
+    // At -30 dB the target's turn and a neighbour's can score within a percent, and the one
+    // that scores more may follow the target over part of the pass only: the curve through
+    // each of the best `TRIES` chains is smoothed, and the one holding more photons wins.
+    let seeds = turns.iter().take(TRIES).map(|t| {
+        let on_chain: Vec<usize> = (0..pass.len())
+            .filter(|&i| {
+                !taken[i]
+                    && t.chain[g.block_of(pass.t[i])]
+                        .is_some_and(|(s, m)| g.bin(g.line(pass.t[i], pass.y[i]), s) == Some(m))
+            })
+            .collect();
+        smooth(pass, cfg, on_chain, taken)
+    });
+    Search::Seed(
+        seeds
+            .reduce(|a, b| if b.len() > a.len() { b } else { a })
+            .unwrap_or_default(),
+        rigid,
+    )
+}
+
+/// One turn's strongest chain and rigid curves.
+struct Turn {
+    turn: i64,
+    best: u32,
+    chain: Vec<Option<(usize, usize)>>,
+    rigid: Vec<(u32, Parabola)>,
+}
+
+/// Per block, the triangle-summed votes of the photons' lines (ranges `y`, the pass's or a
+/// scrambled copy), slope-major, the photons `taken` left out.
+fn block_scores(g: &Grid, pass: &Pass, y: &[f64], taken: &[bool]) -> Vec<Vec<u32>> {
     // Photons are in time order, so each block is a contiguous run.
     let start: Vec<usize> = (0..=BLOCKS)
         .map(|k| pass.t.partition_point(|&t| k > g.block_of(t)))
         .collect();
-    // Per block, the triangle-summed votes, slope-major.
-    let score: Vec<Vec<u32>> = (0..BLOCKS)
+    (0..BLOCKS)
         .into_par_iter()
         .map(|k| {
             let lines: Vec<(f64, f64)> = (start[k]..start[k + 1])
                 .filter(|&i| !taken[i])
-                .map(|i| g.line(pass, i))
+                .map(|i| g.line(pass.t[i], y[i]))
                 .collect();
             // Slope by slope, so that one row of the histogram stays in cache.
             let mut h = vec![0u32; g.n_s * g.n_m];
@@ -180,33 +270,64 @@ pub(crate) fn search(pass: &Pass, cfg: &Config, taken: &[bool]) -> Search {
             }
             tri
         })
+        .collect()
+}
+
+/// The rigid curve's seed, where its score beats what the same search reaches on the pass
+/// with every pulse's photons shifted by a random offset, wrapping inside the gate (tracks
+/// destroyed, rates kept, as the votes' null model): the null's best rigid scores are an
+/// exponential tail, `P(max > x) = k e^(-(x - x_k) / beta)` with `x_k` its `k`-th best and
+/// `beta` the mean excess over it, and the curve must pass the `x` where that is
+/// `cfg.false_alarm`. Empty where it does not; then the growth and its significance test
+/// judge the seed as any other.
+pub(crate) fn rigid_seed(pass: &Pass, cfg: &Config, taken: &[bool], rigid: &Rigid) -> Vec<usize> {
+    let g = Grid::new(pass, cfg);
+    let extent = pass.y_hi - pass.y_lo;
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(0x7670_6263);
+    let n_pulses = pass.pulse.last().map_or(0, |&p| p as usize + 1);
+    let shift: Vec<f64> = (0..n_pulses).map(|_| rng.gen::<f64>() * extent).collect();
+    let y: Vec<f64> = (0..pass.len())
+        .map(|i| {
+            pass.y_lo + (pass.y[i] - pass.y_lo + shift[pass.pulse[i] as usize]).rem_euclid(extent)
+        })
         .collect();
-    // A parabola's slope turns by the same amount every block, a cubic's by a slowly changing
-    // one: a chain keeps one turn, give or take a bin a block, which leaves noise far fewer
-    // chains to line up than any turn up to the largest would.
-    let mut turns: Vec<(u32, i64)> = (-MAX_TURN..=MAX_TURN)
-        .map(|turn| (best_chain(&g, &score, turn, false).0, turn))
+    let score = block_scores(&g, pass, &y, taken);
+    let mut totals_of = Vec::new();
+    let mut curves: Vec<(u32, Parabola)> = (-MAX_TURN..=MAX_TURN)
+        .flat_map(|turn| {
+            totals(&g, &score, turn, &mut totals_of);
+            rigid_curves(&g, &score, &totals_of, turn)
+        })
         .collect();
-    turns.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-    // At -30 dB the target's turn and a neighbour's can score within a percent, and the one
-    // that scores more may follow the target over part of the pass only: the curve through
-    // each of the best `TRIES` chains is smoothed, and the one holding more photons wins.
-    let seeds = turns.iter().take(TRIES).map(|&(_, turn)| {
-        let (_, chain) = best_chain(&g, &score, turn, true);
-        let on_chain: Vec<usize> = (0..pass.len())
-            .filter(|&i| {
-                !taken[i]
-                    && chain[g.block_of(pass.t[i])]
-                        .is_some_and(|(s, m)| g.bin(g.line(pass, i), s) == Some(m))
-            })
-            .collect();
-        smooth(pass, cfg, on_chain, taken)
-    });
-    Search::Seed(
-        seeds
-            .reduce(|a, b| if b.len() > a.len() { b } else { a })
-            .unwrap_or_default(),
-    )
+    curves.sort_by_key(|c| std::cmp::Reverse(c.0));
+    // Chains from different ends often settle on one curve: each curve counts once, by where
+    // it passes the first, middle and last blocks (to two offset bins).
+    let mut seen = std::collections::HashSet::new();
+    let null: Vec<u32> = curves
+        .iter()
+        .filter(|(_, p)| {
+            seen.insert(
+                [0, BLOCKS / 2, BLOCKS - 1].map(|k| (p.at(k as f64 + 0.5) / 2.0).floor() as i64),
+            )
+        })
+        .map(|(s, _)| *s)
+        .collect();
+    let k = NULL_TAIL.min(null.len());
+    if k < 2 {
+        return Vec::new();
+    }
+    let x_k = null[k - 1] as f64;
+    let excess = null[..k - 1].iter().map(|&x| x as f64 - x_k).sum::<f64>() / (k - 1) as f64;
+    let threshold = x_k + excess.max(1.0) * (k as f64 / cfg.false_alarm).ln();
+    if (rigid.score as f64) <= threshold {
+        return Vec::new();
+    }
+    let on: Vec<usize> = (0..pass.len())
+        .filter(|&i| {
+            !taken[i] && (pass.y[i] - rigid.curve.range(&g, pass.t[i])).abs() <= 2.0 * cfg.jitter
+        })
+        .collect();
+    smooth(pass, cfg, on, taken)
 }
 
 /// The photons within two jitters of one curve through the chain's photons: the chain's cells
@@ -245,74 +366,68 @@ fn smooth(pass: &Pass, cfg: &Config, chain: Vec<usize>, taken: &[bool]) -> Vec<u
     pick(&fit, 2.0 * cfg.jitter)
 }
 
-/// The chain of cells `(s, m)`, one per block, with the largest summed score when the slope
-/// turns by `turn` bins a block, give or take one, found by dynamic programming over the
-/// blocks, and that score; `None` for the blocks before a chain that entered the grid later.
-/// The forward pass keeps maxima only (whole rows at a time); `keep` keeps every block's totals
-/// to walk the chain back.
-fn best_chain(
-    g: &Grid,
-    score: &[Vec<u32>],
-    turn: i64,
-    keep: bool,
-) -> (u32, Vec<Option<(usize, usize)>>) {
-    let (n_s, n_m) = (g.n_s, g.n_m);
-    // The predecessors of slope `s`: `(p, shift)` with the offset moving by the two slopes'
-    // mean times L, in offset bins (one or two shifts when that mean is a half).
-    let sources = |s: usize| {
-        let lo = (s as i64 - turn - 1).max(0);
-        let hi = (s as i64 - turn + 1).min(n_s as i64 - 1);
-        (lo..=hi).flat_map(move |p| {
-            let twice = (s as i64 - g.half_s) + (p - g.half_s);
-            let (down, up) = (twice.div_euclid(2), (twice + 1).div_euclid(2));
-            [(p as usize, down), (p as usize, up)]
-                .into_iter()
-                .take(if down == up { 1 } else { 2 })
-        })
-    };
+/// The predecessors of slope `s` when the slope turns by `turn` bins a block, give or take
+/// one: `(p, shift)` with the offset moving by the two slopes' mean times L, in offset bins
+/// (one or two shifts when that mean is a half).
+fn sources(g: &Grid, turn: i64, s: usize) -> impl Iterator<Item = (usize, i64)> + '_ {
+    let lo = (s as i64 - turn - 1).max(0);
+    let hi = (s as i64 - turn + 1).min(g.n_s as i64 - 1);
+    (lo..=hi).flat_map(move |p| {
+        let twice = (s as i64 - g.half_s) + (p - g.half_s);
+        let (down, up) = (twice.div_euclid(2), (twice + 1).div_euclid(2));
+        [(p as usize, down), (p as usize, up)]
+            .into_iter()
+            .take(if down == up { 1 } else { 2 })
+    })
+}
+
+/// Every block's totals, into `out` (one row of cells a block, reused from turn to turn so
+/// that its pages are touched once): for each cell, the largest summed score of a chain of
+/// cells `(s, m)`, one per block up to it, whose slope turns by `turn` bins a block, give or
+/// take one (dynamic programming over the blocks, whole rows at a time).
+fn totals(g: &Grid, score: &[Vec<u32>], turn: i64, out: &mut Vec<Vec<u32>>) {
+    let n_m = g.n_m;
     // The valid `m` of a shift: `m - shift` lies in the grid too.
     let span = |shift: i64| {
         let from = shift.clamp(0, n_m as i64) as usize;
         let to = (n_m as i64 + shift).clamp(0, n_m as i64) as usize;
         (from, to, (from as i64 - shift) as usize)
     };
-    let mut history: Vec<Vec<u32>> = Vec::new();
-    let mut total: Vec<u32> = score[0].clone();
-    for own in &score[1..] {
-        let rows: Vec<Vec<u32>> = (0..n_s)
-            .into_par_iter()
-            .map(|s| {
-                let mut best = vec![0u32; n_m];
-                for (p, shift) in sources(s) {
-                    let (from, to, q0) = span(shift);
-                    let row = &total[p * n_m + q0..];
-                    for (b, &x) in best[from..to].iter_mut().zip(row) {
-                        *b = (*b).max(x);
-                    }
+    out.resize_with(BLOCKS, Vec::new);
+    out[0].clone_from(&score[0]);
+    for k in 1..BLOCKS {
+        let (done, rest) = out.split_at_mut(k);
+        let (total, next) = (&done[k - 1], &mut rest[0]);
+        next.resize(total.len(), 0);
+        next.par_chunks_mut(n_m).enumerate().for_each(|(s, best)| {
+            best.fill(0);
+            for (p, shift) in sources(g, turn, s) {
+                let (from, to, q0) = span(shift);
+                let row = &total[p * n_m + q0..];
+                for (b, &x) in best[from..to].iter_mut().zip(row) {
+                    *b = (*b).max(x);
                 }
-                for (b, &o) in best.iter_mut().zip(&own[s * n_m..(s + 1) * n_m]) {
-                    *b += o;
-                }
-                best
-            })
-            .collect();
-        let next = rows.concat();
-        if keep {
-            history.push(total);
-        }
-        total = next;
+            }
+            for (b, &o) in best.iter_mut().zip(&score[k][s * n_m..(s + 1) * n_m]) {
+                *b += o;
+            }
+        });
     }
-    let mut cell = (0..total.len())
-        .max_by(|&a, &b| total[a].cmp(&total[b]).then(b.cmp(&a)))
-        .unwrap_or(0);
-    let best = total[cell];
+}
+
+/// The chain that ends at `cell` of the last block, walked back: at each block the first
+/// source (in `sources` order) whose total plus this cell's own score gives this cell's
+/// total. `None` for the blocks before a chain that entered the grid later.
+fn walk(
+    g: &Grid,
+    score: &[Vec<u32>],
+    totals: &[Vec<u32>],
+    turn: i64,
+    mut cell: usize,
+) -> Vec<Option<(usize, usize)>> {
+    let n_m = g.n_m;
     let mut chain = vec![None; BLOCKS];
-    if !keep {
-        return (best, chain);
-    }
-    // Back from the last block: the first source (in `sources` order) whose total plus this
-    // cell's own score gives this cell's total.
-    let mut here = best;
+    let mut here = totals[BLOCKS - 1][cell];
     for k in (0..BLOCKS).rev() {
         let (s, m) = (cell / n_m, cell % n_m);
         chain[k] = Some((s, m));
@@ -320,8 +435,8 @@ fn best_chain(
             break;
         }
         let want = here - score[k][cell];
-        let prev = &history[k - 1];
-        let Some(c) = sources(s).find_map(|(p, shift)| {
+        let prev = &totals[k - 1];
+        let Some(c) = sources(g, turn, s).find_map(|(p, shift)| {
             let q = m as i64 - shift;
             (q >= 0 && q < n_m as i64 && prev[p * n_m + q as usize] == want)
                 .then_some(p * n_m + q as usize)
@@ -330,7 +445,125 @@ fn best_chain(
         };
         (cell, here) = (c, want);
     }
-    (best, chain)
+    chain
+}
+
+/// The chains ending at the `ENDS` best cells of one turn's last block (each more than
+/// `SPREAD` cells in slope or offset from a better one), each replaced by the parabola
+/// through its cells and scored rigidly: the sum, over the blocks, of the score of the cell
+/// the parabola passes (its offset and slope at the block's centre). A chain may step a slope
+/// bin aside in every block to pick up noise; the parabola cannot.
+fn rigid_curves(
+    g: &Grid,
+    score: &[Vec<u32>],
+    totals: &[Vec<u32>],
+    turn: i64,
+) -> Vec<(u32, Parabola)> {
+    let last = &totals[BLOCKS - 1];
+    let by_total = |a: &usize, b: &usize| last[*b].cmp(&last[*a]).then(a.cmp(b));
+    let mut order: Vec<usize> = (0..last.len()).collect();
+    // Only the best few cells can be among the ends: select them before sorting.
+    let pool = (ENDS * 16).min(order.len());
+    if pool < order.len() {
+        order.select_nth_unstable_by(pool, by_total);
+        order.truncate(pool);
+    }
+    order.sort_unstable_by(by_total);
+    let mut ends: Vec<(usize, i64, i64)> = Vec::new();
+    for &c in &order {
+        if ends.len() == ENDS {
+            break;
+        }
+        let (s, m) = ((c / g.n_m) as i64, (c % g.n_m) as i64);
+        if ends
+            .iter()
+            .all(|&(_, es, em)| (es - s).abs() > SPREAD || (em - m).abs() > SPREAD)
+        {
+            ends.push((c, s, m));
+        }
+    }
+    ends.par_iter()
+        .filter_map(|&(c, _, _)| rigid(g, score, &walk(g, score, totals, turn, c)))
+        .collect()
+}
+
+/// The parabola through a chain's cells (their offsets at the blocks' centres, refitted twice
+/// without the cells more than three offset bins from it) and its rigid score.
+fn rigid(
+    g: &Grid,
+    score: &[Vec<u32>],
+    chain: &[Option<(usize, usize)>],
+) -> Option<(u32, Parabola)> {
+    let mut points: Vec<(f64, f64)> = chain
+        .iter()
+        .enumerate()
+        .filter_map(|(k, c)| c.map(|(_, m)| (k as f64 + 0.5, m as f64 + 0.5)))
+        .collect();
+    let mut fit = None;
+    for _ in 0..3 {
+        let p = Parabola::through(&points)?;
+        points.retain(|&(x, m)| (m - p.at(x)).abs() <= 3.0);
+        fit = Some(p);
+    }
+    let p = fit?;
+    let total = (0..BLOCKS)
+        .filter_map(|k| {
+            let x = k as f64 + 0.5;
+            // The offset moves by `slope` bins a block, and a slope bin moves it by one.
+            let s = (p.slope(x) + g.half_s as f64).round();
+            let m = p.at(x).floor();
+            (s >= 0.0 && s < g.n_s as f64 && m >= 0.0 && m < g.n_m as f64)
+                .then(|| score[k][s as usize * g.n_m + m as usize])
+        })
+        .sum();
+    Some((total, p))
+}
+
+/// `m(x) = a + b (x - 16) + c (x - 16)^2`: an offset in bins at block coordinate `x` (a block's
+/// centre is `k + 1/2`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Parabola {
+    a: f64,
+    b: f64,
+    c: f64,
+}
+
+impl Parabola {
+    const MID: f64 = BLOCKS as f64 / 2.0;
+
+    /// Least squares through at least four points.
+    fn through(points: &[(f64, f64)]) -> Option<Parabola> {
+        if points.len() < 4 {
+            return None;
+        }
+        let mut n = nalgebra::Matrix3::zeros();
+        let mut v = nalgebra::Vector3::zeros();
+        for &(x, m) in points {
+            let phi = nalgebra::Vector3::new(1.0, x - Self::MID, (x - Self::MID).powi(2));
+            n += phi * phi.transpose();
+            v += phi * m;
+        }
+        let c = n.lu().solve(&v)?;
+        Some(Parabola {
+            a: c[0],
+            b: c[1],
+            c: c[2],
+        })
+    }
+
+    fn at(&self, x: f64) -> f64 {
+        let u = x - Self::MID;
+        self.a + u * (self.b + u * self.c)
+    }
+
+    fn slope(&self, x: f64) -> f64 {
+        self.b + 2.0 * self.c * (x - Self::MID)
+    }
+
+    /// The range (as `Pass::y`) it stands for at time `t`.
+    fn range(&self, g: &Grid, t: f64) -> f64 {
+        g.y_lo + self.at((t - g.t0) / g.block) * g.dy
+    }
 }
 
 #[cfg(test)]
@@ -382,7 +615,7 @@ mod tests {
         let pass = Pass::new(&sim.photons).unwrap();
         let cfg = Config::default();
         let seed = |taken: &[bool]| match search(&pass, &cfg, taken) {
-            Search::Seed(seed) => seed,
+            Search::Seed(seed, _) => seed,
             Search::TooLarge { .. } => panic!("grid too large"),
         };
         let signal: Vec<bool> = pass
@@ -401,6 +634,37 @@ mod tests {
         );
     }
 
+    /// The search's rigid curve and the seed `rigid_seed` makes of it, as input indices.
+    fn rigid(sim: &Simulation) -> Vec<usize> {
+        let pass = Pass::new(&sim.photons).unwrap();
+        let cfg = Config::default();
+        let none = vec![false; pass.len()];
+        let Search::Seed(_, Some(curve)) = search(&pass, &cfg, &none) else {
+            panic!("no rigid curve");
+        };
+        rigid_seed(&pass, &cfg, &none, &curve)
+            .iter()
+            .map(|&i| pass.idx[i] as usize)
+            .collect()
+    }
+
+    #[test]
+    fn the_rigid_curve_beats_the_null_on_a_target_and_not_on_noise() {
+        // Seed 4 of the -30 dB preset: 160 signal photons, all in the chain's seed too.
+        let sim = faint(4);
+        let seed = rigid(&sim);
+        let held = seed.iter().filter(|&&i| sim.truth[i] != 0).count();
+        let total = sim.truth.iter().filter(|&&s| s != 0).count();
+        assert!(
+            held * 20 >= total * 17 && held * 3 >= seed.len(),
+            "{held} of {total} signal photons in a seed of {}",
+            seed.len()
+        );
+        // The best of all parabolas through noise alone scores as the null's do.
+        let noise = simulate(&Scenario::preset("noise").unwrap());
+        assert_eq!(rigid(&noise), Vec::<usize>::new());
+    }
+
     #[test]
     fn the_seed_does_not_depend_on_the_thread_count() {
         let sim = faint(4);
@@ -409,7 +673,7 @@ mod tests {
                 .num_threads(threads)
                 .build()
                 .unwrap();
-            pool.install(|| seed(&sim))
+            pool.install(|| (seed(&sim), rigid(&sim)))
         };
         assert_eq!(run(1), run(3));
     }
