@@ -282,7 +282,8 @@ fn block_scores(g: &Grid, pass: &Pass, y: &[f64], taken: &[bool]) -> Vec<Vec<u32
 /// judge the seed as any other.
 pub(crate) fn rigid_seed(pass: &Pass, cfg: &Config, taken: &[bool], rigid: &Rigid) -> Vec<usize> {
     let g = Grid::new(pass, cfg);
-    let extent = pass.y_hi - pass.y_lo;
+    // As the grid's: a gate of one range still shifts over two jitters.
+    let extent = (pass.y_hi - pass.y_lo).max(2.0 * cfg.jitter);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(0x7670_6263);
     let n_pulses = pass.pulse.last().map_or(0, |&p| p as usize + 1);
     let shift: Vec<f64> = (0..n_pulses).map(|_| rng.gen::<f64>() * extent).collect();
