@@ -84,12 +84,17 @@ fn issue_scene(c: &mut Criterion) {
     let mut sc = Scenario::preset("night").unwrap();
     sc.duration = 60.0;
     sc.ps = 0.01;
-    let sim = simulate(&sc);
+    whole_extract(c, "issue scene", "vbspc cpu, 60 s at 1 kHz", &sc);
+}
+
+/// One group timing VBSPC on the CPU over a whole simulated scene.
+fn whole_extract(c: &mut Criterion, group: &str, name: &str, sc: &Scenario) {
+    let sim = simulate(sc);
     let cfg = Config::default();
-    let mut g = c.benchmark_group("issue scene");
+    let mut g = c.benchmark_group(group);
     g.sample_size(10);
     g.throughput(Throughput::Elements(sim.photons.len() as u64));
-    g.bench_function("vbspc cpu, 60 s at 1 kHz", |b| {
+    g.bench_function(name, |b| {
         b.iter(|| Method::Vbspc(&CpuVote).run(&sim.photons, &cfg).unwrap())
     });
     g.finish();
@@ -116,15 +121,8 @@ fn track_before_detect(c: &mut Criterion) {
 /// The whole extract where only the track-before-detect search finds the target: the -30 dB
 /// preset, where after the chain's target the search runs once more for another.
 fn faint_scene(c: &mut Criterion) {
-    let sim = simulate(&Scenario::preset("m30db").unwrap());
-    let cfg = Config::default();
-    let mut g = c.benchmark_group("faint scene");
-    g.sample_size(10);
-    g.throughput(Throughput::Elements(sim.photons.len() as u64));
-    g.bench_function("vbspc cpu, m30db", |b| {
-        b.iter(|| Method::Vbspc(&CpuVote).run(&sim.photons, &cfg).unwrap())
-    });
-    g.finish();
+    let sc = Scenario::preset("m30db").unwrap();
+    whole_extract(c, "faint scene", "vbspc cpu, m30db", &sc);
 }
 
 criterion_group!(

@@ -77,7 +77,7 @@ const NULL_TAIL: usize = 50;
 /// Reweighted fits of the chain's curve.
 const SMOOTH_ROUNDS: usize = 8;
 
-/// Grid cells one search may hold (each block's scores and, for the winning turn, its totals:
+/// Grid cells one search may hold (each block's scores and, for the turn at hand, its totals:
 /// 8 bytes a cell, 128 MiB at most).
 pub(crate) const MAX_CELLS: usize = 1 << 24;
 
@@ -102,6 +102,8 @@ pub(crate) struct Rigid {
 struct Grid {
     t0: f64,
     y_lo: f64,
+    /// The gate's width (m), at least `2 J`.
+    extent: f64,
     block: f64,
     dy: f64,
     dv: f64,
@@ -123,6 +125,7 @@ impl Grid {
         Grid {
             t0: pass.t[0],
             y_lo: pass.y_lo,
+            extent,
             block,
             dy,
             dv,
@@ -282,8 +285,7 @@ fn block_scores(g: &Grid, pass: &Pass, y: &[f64], taken: &[bool]) -> Vec<Vec<u32
 /// judge the seed as any other.
 pub(crate) fn rigid_seed(pass: &Pass, cfg: &Config, taken: &[bool], rigid: &Rigid) -> Vec<usize> {
     let g = Grid::new(pass, cfg);
-    // As the grid's: a gate of one range still shifts over two jitters.
-    let extent = (pass.y_hi - pass.y_lo).max(2.0 * cfg.jitter);
+    let extent = g.extent;
     let mut rng = rand_pcg::Pcg64::seed_from_u64(0x7670_6263);
     let n_pulses = pass.pulse.last().map_or(0, |&p| p as usize + 1);
     let shift: Vec<f64> = (0..n_pulses).map(|_| rng.gen::<f64>() * extent).collect();
