@@ -22,9 +22,12 @@
 //! A chain may step a slope bin aside in every block, and noise chains use that freedom: the
 //! best of them gains about a block's spread per block, and a target of some 140 photons at
 //! -30 dB can score no higher. So the chains ending at each turn's best cells are also
-//! replaced by the parabola through their cells and rescored rigidly (the cells it passes);
-//! the best rigid curve is the search's second seed, tried where the chain's is refused, and
-//! only if it beats the same search on the pass with its pulses scrambled (`rigid_seed`).
+//! replaced by the parabola through their cells and rescored rigidly (the cells it passes).
+//! Where the chain's seed is refused, the best of these curves are carried onto the photons
+//! themselves (`refine`: a cell's score sees a photon only to its offset bin, and a parabola
+//! through cell centres can lie a jitter off the track) and counted in a band of one jitter;
+//! the best is the search's second seed, if it beats the same search on the pass with its
+//! pulses scrambled (`rigid_seed`).
 //!
 //! Integer counts, integer sums and a fixed tie order (the lowest turn, then the lowest cell)
 //! make the result independent of the thread count.
@@ -34,7 +37,7 @@ use rayon::prelude::*;
 
 use crate::error::Result;
 use crate::extract::{Config, Pass};
-use crate::fit::{fit_bic, Fit};
+use crate::fit::{fit_bic, fit_poly, Fit};
 use crate::photons::Photons;
 use crate::stats::mixture;
 
@@ -74,6 +77,15 @@ const SPREAD: i64 = 2;
 /// The null's best rigid scores that set its tail.
 const NULL_TAIL: usize = 50;
 
+/// Rigid curves refined on the photons, the pass's and the null's alike.
+const REFINED: usize = 2 * NULL_TAIL;
+
+/// Reweighted rounds of a refinement, the photons it sees (within `REACH` kernel widths of the
+/// grid's parabola) and its counting band, in kernel widths.
+const REFINE_ROUNDS: usize = 5;
+const REACH: f64 = 4.0;
+const BAND: f64 = 1.0;
+
 /// Reweighted fits of the chain's curve.
 const SMOOTH_ROUNDS: usize = 8;
 
@@ -91,11 +103,10 @@ pub(crate) enum Search {
     TooLarge { cells: usize, votes: f64 },
 }
 
-/// A parabola held rigid through the blocks (ranges as the votes see them, `Pass::y`) and its
-/// summed score.
+/// The best distinct parabolas held rigid through the blocks (ranges as the votes see them,
+/// `Pass::y`), best first, for `rigid_seed` to refine on the photons.
 pub(crate) struct Rigid {
-    score: u32,
-    curve: Parabola,
+    curves: Vec<Parabola>,
 }
 
 /// The grid: blocks, slopes and offsets.
@@ -201,15 +212,10 @@ pub(crate) fn search(pass: &Pass, cfg: &Config, taken: &[bool]) -> Search {
             }
         })
         .collect();
-    // The first best, in turn order among equal scores.
-    let rigid = turns
-        .iter()
-        .flat_map(|t| &t.rigid)
-        .fold(None, |best: Option<&(u32, Parabola)>, c| match best {
-            Some(b) if b.0 >= c.0 => Some(b),
-            _ => Some(c),
-        })
-        .map(|&(score, curve)| Rigid { score, curve });
+    let curves = best_distinct(turns.iter().flat_map(|t| t.rigid.iter().copied()).collect());
+    let rigid = (!curves.is_empty()).then(|| Rigid {
+        curves: curves.into_iter().map(|(_, p)| p).collect(),
+    });
     turns.sort_by(|a, b| b.best.cmp(&a.best).then(a.turn.cmp(&b.turn)));
     // At -30 dB the target's turn and a neighbour's can score within a percent, and the one
     // that scores more may follow the target over part of the pass only: the curve through
@@ -243,10 +249,7 @@ struct Turn {
 /// Per block, the triangle-summed votes of the photons' lines (ranges `y`, the pass's or a
 /// scrambled copy), slope-major, the photons `taken` left out.
 fn block_scores(g: &Grid, pass: &Pass, y: &[f64], taken: &[bool]) -> Vec<Vec<u32>> {
-    // Photons are in time order, so each block is a contiguous run.
-    let start: Vec<usize> = (0..=BLOCKS)
-        .map(|k| pass.t.partition_point(|&t| k > g.block_of(t)))
-        .collect();
+    let start = block_starts(g, pass);
     (0..BLOCKS)
         .into_par_iter()
         .map(|k| {
@@ -276,12 +279,65 @@ fn block_scores(g: &Grid, pass: &Pass, y: &[f64], taken: &[bool]) -> Vec<Vec<u32
         .collect()
 }
 
-/// The rigid curve's seed, where its score beats what the same search reaches on the pass
-/// with every pulse's photons shifted by a random offset, wrapping inside the gate (tracks
-/// destroyed, rates kept, as the votes' null model): the null's best rigid scores are an
-/// exponential tail, `P(max > x) = k e^(-(x - x_k) / beta)` with `x_k` its `k`-th best and
-/// `beta` the mean excess over it, and the curve must pass the `x` where that is
-/// `cfg.false_alarm`. Empty where it does not; then the growth and its significance test
+/// Where each block's photons begin, and the last block's end: photons are in time order, so
+/// each block is a contiguous run.
+fn block_starts(g: &Grid, pass: &Pass) -> Vec<usize> {
+    (0..=BLOCKS)
+        .map(|k| pass.t.partition_point(|&t| k > g.block_of(t)))
+        .collect()
+}
+
+/// Each block's photons in range order (ranges `y`, the photons `taken` left out), so that a
+/// curve finds the photons near it without a look at the others.
+struct InRange<'a> {
+    y: &'a [f64],
+    blocks: Vec<Vec<usize>>,
+}
+
+impl<'a> InRange<'a> {
+    fn new(g: &Grid, pass: &Pass, y: &'a [f64], taken: &[bool]) -> InRange<'a> {
+        let start = block_starts(g, pass);
+        let blocks = (0..BLOCKS)
+            .map(|k| {
+                let mut b: Vec<usize> = (start[k]..start[k + 1]).filter(|&i| !taken[i]).collect();
+                b.sort_by(|&i, &j| y[i].total_cmp(&y[j]).then(i.cmp(&j)));
+                b
+            })
+            .collect();
+        InRange { y, blocks }
+    }
+
+    /// The photons within `reach` of the parabola `p`, block by block in range order.
+    fn near(&self, g: &Grid, p: &Parabola, reach: f64) -> Vec<usize> {
+        let mut out = Vec::new();
+        for (k, b) in self.blocks.iter().enumerate() {
+            // A parabola's extremes over a block lie at its ends or its vertex (none where it
+            // is a line: the division gives an infinity or NaN).
+            let (x0, x1) = (k as f64, k as f64 + 1.0);
+            let vertex = Parabola::MID - p.b / (2.0 * p.c);
+            let inside = (vertex > x0 && vertex < x1).then_some(vertex);
+            let (lo, hi) = [x0, x1]
+                .into_iter()
+                .chain(inside)
+                .map(|x| g.y_lo + p.at(x) * g.dy)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
+                    (lo.min(y), hi.max(y))
+                });
+            let (lo, hi) = (lo - reach, hi + reach);
+            let from = b.partition_point(|&i| self.y[i] < lo);
+            let to = b.partition_point(|&i| self.y[i] <= hi);
+            out.extend_from_slice(&b[from..to]);
+        }
+        out
+    }
+}
+
+/// The rigid curve's seed, where its refined score (`refine`) beats what the same search
+/// reaches on the pass with every pulse's photons shifted by a random offset, wrapping inside
+/// the gate (tracks destroyed, rates kept, as the votes' null model): the null's best refined
+/// scores are an exponential tail, `P(max > x) = k e^(-(x - x_k) / beta)` with `x_k` its
+/// `k`-th best and `beta` the mean excess over it, and the curve must pass the `x` where that
+/// is `cfg.false_alarm`. Empty where it does not; then the growth and its significance test
 /// judge the seed as any other.
 pub(crate) fn rigid_seed(pass: &Pass, cfg: &Config, taken: &[bool], rigid: &Rigid) -> Vec<usize> {
     let g = Grid::new(pass, cfg);
@@ -296,41 +352,105 @@ pub(crate) fn rigid_seed(pass: &Pass, cfg: &Config, taken: &[bool], rigid: &Rigi
         .collect();
     let score = block_scores(&g, pass, &y, taken);
     let mut totals_of = Vec::new();
-    let mut curves: Vec<(u32, Parabola)> = (-MAX_TURN..=MAX_TURN)
+    let curves: Vec<(u32, Parabola)> = (-MAX_TURN..=MAX_TURN)
         .flat_map(|turn| {
             totals(&g, &score, turn, &mut totals_of);
             rigid_curves(&g, &score, &totals_of, turn)
         })
         .collect();
-    curves.sort_by_key(|c| std::cmp::Reverse(c.0));
-    // Chains from different ends often settle on one curve: each curve counts once, by where
-    // it passes the first, middle and last blocks (to two offset bins).
-    let mut seen = std::collections::HashSet::new();
-    let null: Vec<u32> = curves
-        .iter()
-        .filter(|(_, p)| {
-            seen.insert(
-                [0, BLOCKS / 2, BLOCKS - 1].map(|k| (p.at(k as f64 + 0.5) / 2.0).floor() as i64),
-            )
-        })
-        .map(|(s, _)| *s)
-        .collect();
+    let null_curves: Vec<Parabola> = best_distinct(curves).into_iter().map(|c| c.1).collect();
+    let null = refined(&g, pass, (&y, taken), cfg.jitter, &null_curves);
     let k = NULL_TAIL.min(null.len());
     if k < 2 {
         return Vec::new();
     }
-    let x_k = null[k - 1] as f64;
-    let excess = null[..k - 1].iter().map(|&x| x as f64 - x_k).sum::<f64>() / (k - 1) as f64;
+    let x_k = null[k - 1].0 as f64;
+    let excess = null[..k - 1].iter().map(|c| c.0 as f64 - x_k).sum::<f64>() / (k - 1) as f64;
     let threshold = x_k + excess.max(1.0) * (k as f64 / cfg.false_alarm).ln();
-    if (rigid.score as f64) <= threshold {
+    let refined = refined(&g, pass, (&pass.y, taken), cfg.jitter, &rigid.curves);
+    let Some((best, curve)) = refined.first() else {
+        return Vec::new();
+    };
+    if (*best as f64) <= threshold {
         return Vec::new();
     }
     let on: Vec<usize> = (0..pass.len())
         .filter(|&i| {
-            !taken[i] && (pass.y[i] - rigid.curve.range(&g, pass.t[i])).abs() <= 2.0 * cfg.jitter
+            !taken[i] && (pass.y[i] - curve.poly.eval(pass.t[i])).abs() <= 2.0 * cfg.jitter
         })
         .collect();
     smooth(pass, cfg, on, taken)
+}
+
+/// The rigid curves refined (`refine`, kernel width `h`) on the photons of ranges `y` not
+/// `taken`, counted once each (where they pass the first,
+/// middle and last blocks, to two offset bins: curves from different ends often settle on
+/// one), best first.
+fn refined(
+    g: &Grid,
+    pass: &Pass,
+    (y, taken): (&[f64], &[bool]),
+    h: f64,
+    curves: &[Parabola],
+) -> Vec<(u32, Fit)> {
+    let photons = InRange::new(g, pass, y, taken);
+    let fits: Vec<(u32, Fit)> = curves
+        .par_iter()
+        .filter_map(|p| refine(g, pass, &photons, h, p))
+        .collect();
+    distinct(fits, |f| {
+        [0, BLOCKS / 2, BLOCKS - 1]
+            .map(|k| ((f.poly.eval(g.centre(k)) - g.y_lo) / g.dy / 2.0).floor() as i64)
+    })
+}
+
+/// The best `REFINED` of the rigid curves, each counted once (see `refined`).
+fn best_distinct(curves: Vec<(u32, Parabola)>) -> Vec<(u32, Parabola)> {
+    let mut curves = distinct(curves, |p| {
+        [0, BLOCKS / 2, BLOCKS - 1].map(|k| (p.at(k as f64 + 0.5) / 2.0).floor() as i64)
+    });
+    curves.truncate(REFINED);
+    curves
+}
+
+/// Scored items best first (in their order among equal scores), the first of each key only.
+fn distinct<T>(mut items: Vec<(u32, T)>, key: impl Fn(&T) -> [i64; 3]) -> Vec<(u32, T)> {
+    items.sort_by_key(|c| std::cmp::Reverse(c.0));
+    let mut seen = std::collections::HashSet::new();
+    items.retain(|(_, x)| seen.insert(key(x)));
+    items
+}
+
+/// A rigid curve carried onto its photons: the parabola `y(t)` that locally maximises the
+/// photons' Gaussian kernel sum at width `h` (reweighted least squares with the kernel's
+/// weights, each round raising the sum), scored by the photons within `h` of it. The grid's
+/// score sees a photon through offset bins of `2 h` summed over three, and a parabola
+/// through cell centres; this one sees it where it lies.
+fn refine(g: &Grid, pass: &Pass, photons: &InRange, h: f64, p: &Parabola) -> Option<(u32, Fit)> {
+    let y = photons.y;
+    let (t, yy): (Vec<f64>, Vec<f64>) = photons
+        .near(g, p, REACH * h)
+        .into_iter()
+        .filter(|&i| (y[i] - p.range(g, pass.t[i])).abs() <= REACH * h)
+        .map(|i| (pass.t[i], y[i]))
+        .unzip();
+    let kernel = |e: f64| (-0.5 * (e / h).powi(2)).exp();
+    let mut w: Vec<f64> = (0..t.len())
+        .map(|k| kernel(yy[k] - p.range(g, t[k])))
+        .collect();
+    let mut fit = None;
+    for _ in 0..REFINE_ROUNDS {
+        let f = fit_poly(&t, &yy, Some(&w), 2, false)?;
+        for (k, w) in w.iter_mut().enumerate() {
+            *w = kernel(yy[k] - f.poly.eval(t[k]));
+        }
+        fit = Some(f);
+    }
+    let fit = fit?;
+    let count = (0..t.len())
+        .filter(|&k| (yy[k] - fit.poly.eval(t[k])).abs() <= BAND * h)
+        .count();
+    Some((count as u32, fit))
 }
 
 /// The photons within two jitters of one curve through the chain's photons: the chain's cells
@@ -666,6 +786,50 @@ mod tests {
         // The best of all parabolas through noise alone scores as the null's do.
         let noise = simulate(&Scenario::preset("noise").unwrap());
         assert_eq!(rigid(&noise), Vec::<usize>::new());
+    }
+
+    #[test]
+    fn a_rigid_curve_is_carried_onto_its_photons() {
+        // The parabola through the -30 dB target's signal photons in grid coordinates, put one
+        // jitter (half an offset bin) aside: its band of one jitter then holds about half the
+        // signal, and the refined curve lies on the target again.
+        let sim = faint(4);
+        let pass = Pass::new(&sim.photons).unwrap();
+        let cfg = Config::default();
+        let g = Grid::new(&pass, &cfg);
+        let signal: Vec<usize> = (0..pass.len())
+            .filter(|&i| sim.truth[pass.idx[i] as usize] != 0)
+            .collect();
+        let points: Vec<(f64, f64)> = signal
+            .iter()
+            .map(|&i| ((pass.t[i] - g.t0) / g.block, (pass.y[i] - g.y_lo) / g.dy))
+            .collect();
+        let truth = Parabola::through(&points).unwrap();
+        let aside = Parabola {
+            a: truth.a + 0.5,
+            ..truth
+        };
+        let none = vec![false; pass.len()];
+        let in_band = |f: &dyn Fn(f64) -> f64| {
+            (0..pass.len())
+                .filter(|&i| (pass.y[i] - f(pass.t[i])).abs() <= cfg.jitter)
+                .count() as u32
+        };
+        let [(count, fit)] = &refined(&g, &pass, (&pass.y, &none), cfg.jitter, &[aside])[..] else {
+            panic!("no refined curve");
+        };
+        for k in 0..BLOCKS {
+            let t = g.centre(k);
+            let off = fit.poly.eval(t) - truth.range(&g, t);
+            assert!(off.abs() < 0.2 * cfg.jitter, "block {k}: {off} m off");
+        }
+        assert_eq!(*count, in_band(&|t| fit.poly.eval(t)));
+        // Measured: 278 against 174 (160 signal photons, 5 mm jitter).
+        let before = in_band(&|t| aside.range(&g, t));
+        assert!(
+            *count >= before + signal.len() as u32 / 2,
+            "{count} against {before}"
+        );
     }
 
     #[test]
