@@ -921,8 +921,14 @@ struct Polished {
     sigma: f64,
 }
 
-/// Three posterior-weighted refits of `track` under `model` (its degrees on strong evidence),
-/// segments of at least `min_n` photons; `None` where the first finds too few photons.
+/// Posterior-weighted refits of a track, at most: the EM converges slowly where noise is dense
+/// and the growth's fit starts off the track at a pass's end (at -30 dB 10 to 50 rounds, the
+/// fit moving a quarter millimetre a round for tens of rounds: three stopped a centimetre off).
+const POLISH_ROUNDS: usize = 100;
+
+/// Posterior-weighted refits of `track` under `model` (its degrees on strong evidence),
+/// segments of at least `min_n` photons, until no fitted range moves by a hundredth of the
+/// spread; `None` where the first finds too few photons.
 fn polish_at(pass: &Pass, track: &Track, model: Model, min_n: usize) -> Option<Polished> {
     let model = Model {
         free: 0,
@@ -930,23 +936,41 @@ fn polish_at(pass: &Pass, track: &Track, model: Model, min_n: usize) -> Option<P
         ..model
     };
     let span = track.fit.span();
+    let pulses = pass.pulses_in(span.0, span.1);
+    // Every photon within six spreads over the span: a signal photon the labels missed still
+    // counts, with its weight. They are looked for among those within twice that of the fit
+    // they were last picked by, picked again once the fit has moved by six spreads.
+    let band = 6.0 * track.sigma;
+    let pick = |fit: &Piecewise| -> Vec<usize> {
+        pass.within(span)
+            .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= 2.0 * band)
+            .collect()
+    };
+    let (mut pool, mut picked_by) = (pick(&track.fit), track.fit.clone());
     let mut out: Option<Polished> = None;
-    for _ in 0..3 {
+    for _ in 0..POLISH_ROUNDS {
         let fit = out.as_ref().map_or(&track.fit, |o| &o.fit);
-        // Every photon within six spreads over the span: a signal photon the labels missed
-        // still counts, with its weight.
-        let near: Vec<usize> = pass
-            .within(span)
-            .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= 6.0 * track.sigma)
+        if pool
+            .iter()
+            .any(|&i| (fit.eval(pass.t[i]) - picked_by.eval(pass.t[i])).abs() > band)
+        {
+            (pool, picked_by) = (pick(fit), fit.clone());
+        }
+        let near: Vec<usize> = pool
+            .iter()
+            .copied()
+            .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= band)
             .collect();
         let t: Vec<f64> = near.iter().map(|&i| pass.t[i]).collect();
         let r: Vec<f64> = near.iter().map(|&i| pass.r[i]).collect();
         let res: Vec<f64> = (0..t.len()).map(|k| r[k] - fit.eval(t[k])).collect();
-        let pulses = pass.pulses_in(span.0, span.1);
         let m = mixture(&res, None, pulses, pass.rho, track.sigma, true);
-        let Some(fit) = fit_piecewise(&t, &r, Some(&m.w), model, min_n) else {
+        let Some(next) = fit_piecewise(&t, &r, Some(&m.w), model, min_n) else {
             break;
         };
+        let moved = (0..t.len())
+            .map(|k| (next.eval(t[k]) - fit.eval(t[k])).abs())
+            .fold(0.0, f64::max);
         let cut = f1_cut(&m.w);
         let members = near
             .iter()
@@ -954,13 +978,17 @@ fn polish_at(pass: &Pass, track: &Track, model: Model, min_n: usize) -> Option<P
             .filter(|(_, &w)| w >= cut)
             .map(|(&i, _)| i)
             .collect();
+        let converged = moved < 1e-2 * m.sigma;
         out = Some(Polished {
-            fit,
+            fit: next,
             members,
             fitted: (t, r, m.w),
             p: m.p,
             sigma: m.sigma,
         });
+        if converged {
+            break;
+        }
     }
     out
 }
@@ -1207,4 +1235,56 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         notes,
         pairs,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fit::{fit_poly, Segment};
+    use crate::sim::{simulate, Scenario};
+
+    #[test]
+    fn the_polish_refits_until_its_fit_settles() {
+        // The -30 dB preset's target (5 mm jitter, 100 noise photons a pulse), the polish
+        // started from the fit to its signal photons moved by a ramp, 1.5 cm at the pass's
+        // start and none at its end: it must come back onto the target. Measured: 1.2 mm at
+        // most from the signal photons' own fit; three rounds, as before 2026-12-14, 2.9 mm.
+        let sim = simulate(&Scenario {
+            seed: 4,
+            ..Scenario::preset("m30db").unwrap()
+        });
+        let pass = Pass::new(&sim.photons).unwrap();
+        let signal: Vec<usize> = (0..pass.len())
+            .filter(|&i| sim.truth[pass.idx[i] as usize] != 0)
+            .collect();
+        let (a, b) = (pass.t[0], pass.t[pass.len() - 1]);
+        let fit_of = |ramp: f64| {
+            let (t, r): (Vec<f64>, Vec<f64>) = signal
+                .iter()
+                .map(|&i| (pass.t[i], pass.r[i] + ramp * (b - pass.t[i]) / (b - a)))
+                .unzip();
+            let fit = fit_poly(&t, &r, None, 2, false).unwrap();
+            Piecewise {
+                segments: vec![Segment {
+                    t_start: a,
+                    t_end: b,
+                    fit,
+                }],
+            }
+        };
+        let truth = fit_of(0.0);
+        let track = Track {
+            fit: fit_of(0.015),
+            photons: signal.len(),
+            sigma: 0.005,
+            rate: 0.1,
+            band: 0.01,
+        };
+        let polished = polish_at(&pass, &track, pass.model(2), 10).unwrap();
+        let off = signal
+            .iter()
+            .map(|&i| (polished.fit.eval(pass.t[i]) - truth.eval(pass.t[i])).abs())
+            .fold(0.0, f64::max);
+        assert!(off < 0.002, "{off} m off the signal photons' own fit");
+    }
 }
