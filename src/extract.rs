@@ -783,17 +783,20 @@ fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) 
     changed
 }
 
-/// The chain's seed, grown, against the track that shares the most photons with it: it
+/// A seed of the search (the chain's, or a rigid curve's), grown, against the track that shares
+/// the most photons with it: it
 /// replaces that track where it explains more photons (a track grown from a local seed can
 /// follow the target for part of the pass and bend onto noise past it). A seed that shares no
 /// photon with any track is another target's, or noise's: adopted as any seed is, on
-/// significance. True where it was.
+/// significance, where `may_adopt` (a rigid curve's seed has passed no null). True where it
+/// was.
 fn contest(
     pass: &Pass,
     found: &mut Vec<(Vec<usize>, Track)>,
     seed: Vec<usize>,
     w: f64,
     cfg: &Config,
+    may_adopt: bool,
 ) -> bool {
     let shared = |members: &[usize]| {
         seed.iter()
@@ -809,7 +812,7 @@ fn contest(
         return false;
     };
     if n == 0 {
-        return adopt(pass, vec![seed], w, cfg, found);
+        return may_adopt && adopt(pass, vec![seed], w, cfg, found);
     }
     if let Some(regrown) = grow(pass, &seed, w, cfg) {
         if in_band(pass, &regrown.1, cfg) > in_band(pass, &found[k].1, cfg) {
@@ -1176,6 +1179,8 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     let dense = found
         .iter()
         .any(|(m, _)| track_before_detect::dense(m.len()));
+    // The search's rigid curves, where the windows found tracks for them to contest.
+    let mut rigid = None;
     let mut chain = Vec::new();
     // Whether the last chain brought a target of its own: then the next strongest may be
     // another's, and the search goes on without the found targets' photons.
@@ -1183,7 +1188,6 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     if cfg.window.is_none() && !dense {
         let clock = Instant::now();
         let none = vec![false; pass.len()];
-        let mut rigid = None;
         match track_before_detect::search(&pass, cfg, &none) {
             Search::Seed(seed, curve) => (chain, rigid) = (seed, curve),
             // Where nothing was found the user should know a search was left out.
@@ -1197,7 +1201,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         if found.is_empty() {
             // Adopted or refused, it has nothing left to contest.
             let seed = std::mem::take(&mut chain);
-            if adopt_search(&pass, seed, rigid, &none, w, cfg, &mut found) {
+            if adopt_search(&pass, seed, rigid.take(), &none, w, cfg, &mut found) {
                 window = Some(w);
                 more = true;
             }
@@ -1208,7 +1212,12 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         let free = claimed(&pass, &found).iter().filter(|&&c| !c).count();
         pass.rho = pass.noise_density(free);
         if !chain.is_empty() {
-            more = contest(&pass, &mut found, std::mem::take(&mut chain), w, cfg);
+            more = contest(&pass, &mut found, std::mem::take(&mut chain), w, cfg, true);
+        }
+        if let Some(rigid) = &rigid {
+            for seed in track_before_detect::contenders(&pass, cfg, rigid, cfg.max_targets) {
+                contest(&pass, &mut found, seed, w, cfg, false);
+            }
         }
         settle(&pass, &mut found, w, cfg);
         while more && found.len() < cfg.max_targets {

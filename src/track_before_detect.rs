@@ -27,7 +27,8 @@
 //! themselves (`refine`: a cell's score sees a photon only to its offset bin, and a parabola
 //! through cell centres can lie a jitter off the track) and counted in a band of one jitter;
 //! the best is the search's second seed, if it beats the same search on the pass with its
-//! pulses scrambled (`rigid_seed`).
+//! pulses scrambled (`rigid_seed`). Where the windows found tracks, the best few refined
+//! curves contest them (`contenders`), as the chain's seed does.
 //!
 //! Integer counts, integer sums and a fixed tie order (the lowest turn, then the lowest cell)
 //! make the result independent of the thread count.
@@ -374,6 +375,25 @@ pub(crate) fn rigid_seed(pass: &Pass, cfg: &Config, taken: &[bool], rigid: &Rigi
     if (*best as f64) <= threshold {
         return Vec::new();
     }
+    along(pass, cfg, taken, curve)
+}
+
+/// The seeds of the `k` best rigid curves, refined on the pass's photons, for the found tracks
+/// to be contested by (a track grown from a local seed can bend onto noise for part of the
+/// pass, where a curve held rigid over the whole pass follows its target). No null: a
+/// contender only replaces a track that it explains more photons than.
+pub(crate) fn contenders(pass: &Pass, cfg: &Config, rigid: &Rigid, k: usize) -> Vec<Vec<usize>> {
+    let g = Grid::new(pass, cfg);
+    let none = vec![false; pass.len()];
+    refined(&g, pass, (&pass.y, &none), cfg.jitter, &rigid.curves)
+        .iter()
+        .take(k)
+        .map(|(_, curve)| along(pass, cfg, &none, curve))
+        .collect()
+}
+
+/// The photons within two jitters of a refined curve, smoothed into a seed.
+fn along(pass: &Pass, cfg: &Config, taken: &[bool], curve: &Fit) -> Vec<usize> {
     let on: Vec<usize> = (0..pass.len())
         .filter(|&i| {
             !taken[i] && (pass.y[i] - curve.poly.eval(pass.t[i])).abs() <= 2.0 * cfg.jitter
@@ -830,6 +850,43 @@ mod tests {
             *count >= before + signal.len() as u32 / 2,
             "{count} against {before}"
         );
+    }
+
+    #[test]
+    fn the_best_rigid_curves_follow_each_of_two_targets() {
+        // Two targets at -20 dB (the `two` preset's, 20 noise photons a pulse): the two best
+        // contenders' seeds each hold most of one target's signal photons, and little else.
+        let sim = simulate(&Scenario {
+            snr_db: Some(-20.0),
+            ..Scenario::preset("two").unwrap()
+        });
+        let pass = Pass::new(&sim.photons).unwrap();
+        let cfg = Config::default();
+        let none = vec![false; pass.len()];
+        let Search::Seed(_, Some(rigid)) = search(&pass, &cfg, &none) else {
+            panic!("no rigid curve");
+        };
+        let seeds = contenders(&pass, &cfg, &rigid, 2);
+        let mut followed: Vec<u32> = seeds
+            .iter()
+            .map(|seed| {
+                let of = |k: u32| {
+                    seed.iter()
+                        .filter(|&&i| sim.truth[pass.idx[i] as usize] == k)
+                        .count()
+                };
+                let (k, held) = (1..=2).map(|k| (k, of(k))).max_by_key(|x| x.1).unwrap();
+                let total = sim.truth.iter().filter(|&&s| s == k).count();
+                assert!(
+                    held * 10 >= total * 8 && held * 2 >= seed.len(),
+                    "target {k}: {held} of {total} in a seed of {}",
+                    seed.len()
+                );
+                k
+            })
+            .collect();
+        followed.sort_unstable();
+        assert_eq!(followed, [1, 2]);
     }
 
     #[test]
