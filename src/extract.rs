@@ -784,12 +784,11 @@ fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) 
 }
 
 /// A seed of the search (the chain's, or a rigid curve's), grown, against the track that shares
-/// the most photons with it: it
-/// replaces that track where it explains more photons (a track grown from a local seed can
-/// follow the target for part of the pass and bend onto noise past it). A seed that shares no
-/// photon with any track is another target's, or noise's: adopted as any seed is, on
-/// significance, where `may_adopt` (a rigid curve's seed has passed no null). True where it
-/// was.
+/// the most photons with it: it replaces that track where it explains more photons (a track
+/// grown from a local seed can follow the target for part of the pass and bend onto noise past
+/// it). A seed that shares no photon with any track is another target's, or noise's: adopted
+/// as any seed is, on significance, where `may_adopt` (a rigid curve's seed has passed no
+/// null). True where it was.
 fn contest(
     pass: &Pass,
     found: &mut Vec<(Vec<usize>, Track)>,
