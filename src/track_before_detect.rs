@@ -97,7 +97,8 @@ pub(crate) const MAX_CELLS: usize = 1 << 24;
 /// What one search gives.
 pub(crate) enum Search {
     /// The photons (time-order indices) of the strongest chain's curve (empty if none), and
-    /// the rigid curve that scores most, for `rigid_seed` where the chain's seed is refused.
+    /// the best rigid curves, for `rigid_seed` where the chain's seed is refused and for
+    /// `contenders` where the windows found tracks.
     Seed(Vec<usize>, Option<Rigid>),
     /// The grid would hold this many cells, more than `MAX_CELLS` (a wide gate over a long
     /// pass), or its votes would cost more than `max_pairs`.
@@ -105,7 +106,7 @@ pub(crate) enum Search {
 }
 
 /// The best distinct parabolas held rigid through the blocks (ranges as the votes see them,
-/// `Pass::y`), best first, for `rigid_seed` to refine on the photons.
+/// `Pass::y`), best first, to be refined on the photons (`rigid_seed`, `contenders`).
 pub(crate) struct Rigid {
     curves: Vec<Parabola>,
 }
