@@ -125,11 +125,22 @@ fn faint_scene(c: &mut Criterion) {
     whole_extract(c, "faint scene", "vbspc cpu, m30db", &sc);
 }
 
+/// The whole extract on two targets at -20 dB (the `two` preset, 20 noise photons a pulse):
+/// the windows find sparse tracks, so the search runs and its rigid curves contest them.
+fn two_targets(c: &mut Criterion) {
+    let sc = Scenario {
+        snr_db: Some(-20.0),
+        ..Scenario::preset("two").unwrap()
+    };
+    whole_extract(c, "two targets", "vbspc cpu, two at -20 dB", &sc);
+}
+
 criterion_group!(
     benches,
     bench,
     issue_scene,
     track_before_detect,
-    faint_scene
+    faint_scene,
+    two_targets
 );
 criterion_main!(benches);

@@ -702,7 +702,7 @@ fn adopt(
 }
 
 /// A search's seeds in turn: the chain's, and where the growth refuses it (or there is none),
-/// the rigid curve's, which must first beat the same search on scrambled pulses
+/// the best refined rigid curve's, which must first beat the same search on scrambled pulses
 /// (`track_before_detect::rigid_seed`).
 fn adopt_search(
     pass: &Pass,
@@ -1208,6 +1208,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         timings.push(("track-before-detect", clock.elapsed().as_secs_f64()));
     }
     if let Some(w) = window {
+        let clock = Instant::now();
         let free = claimed(&pass, &found).iter().filter(|&&c| !c).count();
         pass.rho = pass.noise_density(free);
         if !chain.is_empty() {
@@ -1219,6 +1220,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             }
         }
         settle(&pass, &mut found, w, cfg);
+        timings.push(("contest+settle", clock.elapsed().as_secs_f64()));
         while more && found.len() < cfg.max_targets {
             let clock = Instant::now();
             let taken = claimed(&pass, &found);

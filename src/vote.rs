@@ -23,7 +23,7 @@ pub const MAX_CURV: u32 = 8;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
 pub struct VoteParams {
-    /// Velocity bins per side (even, `<= MAX_BINS`).
+    /// Velocity bins per side (even, `2..=MAX_BINS`).
     pub n_bins: u32,
     /// Width of one velocity bin in range quanta (`>= 1`).
     pub bin_width: u32,
