@@ -590,31 +590,38 @@ fn track_fit(pass: &Pass, members: &[usize], model: Model) -> Option<Piecewise> 
 
 /// Is the track more than noise lines up by chance? Counted in a fixed band of twice the
 /// configured jitter about the fit (a band fitted to the chosen photons would shrink onto any
-/// chance alignment), against the number of distinct polynomials of the track's degree that
-/// the gate holds at that resolution and the number of places in the pass a track of its
-/// length could stand (the look-elsewhere effect).
-fn significant(pass: &Pass, track: &Track, cfg: &Config) -> bool {
-    let half = 2.0 * cfg.jitter;
+/// chance alignment), leaving out the photons that a `stronger` track's band holds, against
+/// the number of distinct polynomials of the track's degree that the gate holds at that
+/// resolution and the number of places in the pass a track of its length could stand (the
+/// look-elsewhere effect).
+fn significant(pass: &Pass, track: &Track, stronger: &[&Track], cfg: &Config) -> bool {
     let (a, b) = track.fit.span();
-    let n = in_band(pass, track, cfg);
+    // A short track could have stood anywhere in the pass: as many trials again as spans of
+    // its length fit in the pass.
+    let (first, last) = (pass.t[0], pass.t[pass.len() - 1]);
+    let placements = (pass.pulses_in(first, last) / pass.pulses_in(a, b)).max(1.0);
+    surprise(pass, &track.fit, stronger, cfg) > placements.ln() - cfg.false_alarm.ln()
+}
+
+/// How far beyond chance a fit's band holds its photons (those of no `stronger` track's
+/// band): `-ln P` of so many noise photons, less the log of the distinct polynomials of its
+/// degree, segment by segment, that the gate holds at the band's resolution.
+fn surprise(pass: &Pass, fit: &Piecewise, stronger: &[&Track], cfg: &Config) -> f64 {
+    let half = 2.0 * cfg.jitter;
+    let (a, b) = fit.span();
+    let n = in_band_beside(pass, fit, stronger, cfg);
     let mu = pass.rho * 2.0 * half * pass.pulses_in(a, b);
-    let degree = track
-        .fit
+    let degree = fit
         .segments
         .iter()
         .map(|s| s.fit.poly.degree())
         .max()
         .unwrap_or(0);
     let cells = ((pass.y_hi - pass.y_lo) / (2.0 * half)).max(2.0);
-    // A short track could have stood anywhere in the pass: as many trials again as spans of
-    // its length fit in the pass.
-    let (first, last) = (pass.t[0], pass.t[pass.len() - 1]);
-    let placements = (pass.pulses_in(first, last) / pass.pulses_in(a, b)).max(1.0);
     // The search tried every velocity and acceleration, whatever degree its find was fitted
     // with: a flat chance alignment is no cheaper than a curved one.
-    let ln_trials = (degree.max(2) as f64 + 1.0) * cells.ln() * track.fit.segments.len() as f64
-        + placements.ln();
-    ln_poisson_tail(n as u64, mu) < cfg.false_alarm.ln() - ln_trials
+    let ln_shapes = (degree.max(2) as f64 + 1.0) * cells.ln() * fit.segments.len() as f64;
+    -ln_poisson_tail(n as u64, mu) - ln_shapes
 }
 
 /// RMS residual of a fit over its own photons.
@@ -688,7 +695,7 @@ fn adopt(
             continue;
         };
         let shared = members.iter().filter(|&&i| claimed[i]).count();
-        if shared * 2 >= members.len() || !significant(pass, &track, cfg) {
+        if shared * 2 >= members.len() || !significant(pass, &track, &[], cfg) {
             continue;
         }
         for &i in &members {
@@ -726,8 +733,17 @@ fn adopt_search(
 /// Photons within the fixed significance band (two jitters) of a track's fit over its span:
 /// how well a trajectory explains the data, comparable between two candidates.
 fn in_band(pass: &Pass, track: &Track, cfg: &Config) -> usize {
-    pass.within(track.fit.span())
-        .filter(|&i| (pass.r[i] - track.fit.eval(pass.t[i])).abs() <= 2.0 * cfg.jitter)
+    in_band_beside(pass, &track.fit, &[], cfg)
+}
+
+/// The photons in a fit's significance band that no `other` track's band holds.
+fn in_band_beside(pass: &Pass, fit: &Piecewise, others: &[&Track], cfg: &Config) -> usize {
+    let on = |fit: &Piecewise, i: usize| {
+        let (a, b) = fit.span();
+        (a..=b).contains(&pass.t[i]) && (pass.r[i] - fit.eval(pass.t[i])).abs() <= 2.0 * cfg.jitter
+    };
+    pass.within(fit.span())
+        .filter(|&i| on(fit, i) && !others.iter().any(|o| on(&o.fit, i)))
         .count()
 }
 
@@ -822,37 +838,71 @@ fn contest(
 }
 
 /// Refinement until no track changes (a safety cap: each round only ever gains photons), then
-/// the targets found twice dropped.
+/// what the stronger tracks or chance explain pruned, and the pieces left merged.
 fn settle(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cfg: &Config) {
     for _ in 0..4 {
         if !refine(pass, found, w, cfg) {
             break;
         }
     }
-    drop_duplicates(pass, found, cfg);
+    if prune(pass, found, cfg) {
+        merge_fragments(pass, found, w, cfg);
+    }
 }
 
-/// Two tracks where most photons of the weaker lie on the stronger's fit are one target found
-/// twice (after refinement both can follow it): the weaker goes. Crossing tracks share only
-/// the photons near the crossing and stay.
-fn drop_duplicates(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) {
+/// Tracks taken strongest first, each against the stronger ones kept:
+/// - where most of its photons lie on a stronger's fit it is that target found twice (after
+///   refinement both can follow it) and goes; crossing tracks share only the photons near
+///   the crossing and stay;
+/// - it goes where it is no longer significant without the photons of the stronger tracks'
+///   bands (a chance alignment adopted before the target it crosses was found);
+/// - an end segment that chance explains is cut (a piecewise fit can jump onto noise past a
+///   segment boundary): its band, beside the stronger tracks, holds no more photons than
+///   noise puts about some polynomial of its degree in the gate with probability
+///   `false_alarm` (no trials for its place in time: the rest of the track placed it).
+///
+/// Says whether a track was cut.
+fn prune(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) -> bool {
     let strength: Vec<usize> = found.iter().map(|(_, t)| in_band(pass, t, cfg)).collect();
     let mut order: Vec<usize> = (0..found.len()).collect();
     order.sort_by(|&a, &b| strength[b].cmp(&strength[a]).then(a.cmp(&b)));
     let mut keep: Vec<usize> = Vec::new();
+    let mut cut = false;
     for &k in &order {
+        let stronger: Vec<&Track> = keep.iter().map(|&j| &found[j].1).collect();
         let members = &found[k].0;
-        let twice = keep.iter().any(|&j| {
-            let fit = &found[j].1.fit;
+        let twice = stronger.iter().any(|other| {
             let on = members
                 .iter()
-                .filter(|&&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= 2.0 * cfg.jitter)
+                .filter(|&&i| (pass.r[i] - other.fit.eval(pass.t[i])).abs() <= 2.0 * cfg.jitter)
                 .count();
             2 * on > members.len()
         });
-        if !twice {
-            keep.push(k);
+        if twice || !significant(pass, &found[k].1, &stronger, cfg) {
+            continue;
         }
+        let mut segments = found[k].1.fit.segments.clone();
+        let chance = |s: &Segment| {
+            let alone = Piecewise {
+                segments: vec![s.clone()],
+            };
+            surprise(pass, &alone, &stronger, cfg) <= -cfg.false_alarm.ln()
+        };
+        while segments.len() > 1 && chance(&segments[segments.len() - 1]) {
+            segments.pop();
+        }
+        while segments.len() > 1 && chance(&segments[0]) {
+            segments.remove(0);
+        }
+        if segments.len() < found[k].1.fit.segments.len() {
+            let fit = Piecewise { segments };
+            let (a, b) = fit.span();
+            let (members, track) = &mut found[k];
+            members.retain(|&i| (a..=b).contains(&pass.t[i]));
+            track.fit = fit;
+            cut = true;
+        }
+        keep.push(k);
     }
     keep.sort_unstable();
     let mut k = 0;
@@ -860,6 +910,7 @@ fn drop_duplicates(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Conf
         k += 1;
         keep.binary_search(&(k - 1)).is_ok()
     });
+    cut
 }
 
 /// Every method's last step: the polished trajectories, then the labels from their photons
@@ -1252,6 +1303,116 @@ mod tests {
     use super::*;
     use crate::fit::{fit_poly, Segment};
     use crate::sim::{simulate, Scenario};
+
+    /// The fit through `(t, r)` pairs of degree 2, as one segment over `[a, b]`.
+    fn curve(points: impl Iterator<Item = (f64, f64)>, (a, b): (f64, f64)) -> Piecewise {
+        let (t, r): (Vec<f64>, Vec<f64>) = points.unzip();
+        Piecewise {
+            segments: vec![Segment {
+                t_start: a,
+                t_end: b,
+                fit: fit_poly(&t, &r, None, 2, false).unwrap(),
+            }],
+        }
+    }
+
+    fn track(fit: Piecewise) -> Track {
+        Track {
+            fit,
+            photons: 0,
+            sigma: 0.005,
+            rate: 0.1,
+            band: 0.01,
+        }
+    }
+
+    /// The photons within two jitters of a fit.
+    fn on(pass: &Pass, fit: &Piecewise, cfg: &Config) -> Vec<usize> {
+        (0..pass.len())
+            .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= 2.0 * cfg.jitter)
+            .collect()
+    }
+
+    #[test]
+    fn an_end_segment_that_chance_explains_is_cut() {
+        // The Table 1 scene's target over the pass's first half, then a segment a metre off
+        // it, where only noise lies: the track is significant, its second segment is not.
+        let sim = simulate(&Scenario::preset("table1").unwrap());
+        let pass = Pass::new(&sim.photons).unwrap();
+        let cfg = Config::default();
+        let (a, b) = (pass.t[0], pass.t[pass.len() - 1]);
+        let mid = 0.5 * (a + b);
+        let (pass, sim) = (&pass, &sim);
+        let signal = |lo: f64, hi: f64, off: f64| {
+            (0..pass.len())
+                .filter(move |&i| sim.truth[pass.idx[i] as usize] != 0)
+                .filter(move |&i| (lo..hi).contains(&pass.t[i]))
+                .map(move |i| (pass.t[i], pass.r[i] + off))
+        };
+        let mut fit = curve(signal(a, mid, 0.0), (a, mid));
+        fit.segments
+            .extend(curve(signal(mid, b + 1.0, 1.0), (mid, b)).segments);
+        let jumped = track(fit);
+        assert!(significant(pass, &jumped, &[], &cfg));
+        let mut found = vec![(on(pass, &jumped.fit, &cfg), jumped)];
+        assert!(prune(pass, &mut found, &cfg));
+        assert_eq!(found.len(), 1);
+        let (members, kept) = &found[0];
+        assert_eq!(kept.fit.segments.len(), 1);
+        assert_eq!(kept.fit.span(), (a, mid));
+        assert!(members.iter().all(|&i| pass.t[i] <= mid));
+    }
+
+    #[test]
+    fn a_chance_track_across_a_target_is_tested_beside_it() {
+        // A chance alignment of PLANTED photons along a line that crosses the Table 1 target:
+        // with the target's photons near the crossing it is significant, without them it is
+        // not, and pruning drops it beside the target.
+        const PLANTED: usize = 14;
+        const SLOPE: f64 = 0.02;
+        let mut sim = simulate(&Scenario::preset("table1").unwrap());
+        let cfg = Config::default();
+        let signal = |sim: &crate::sim::Simulation| -> Vec<(f64, f64)> {
+            (0..sim.photons.len())
+                .filter(|&i| sim.truth[i] != 0)
+                .map(|i| (sim.photons.t[i], sim.photons.range[i]))
+                .collect()
+        };
+        let points = signal(&sim);
+        let (a, b) = (points[0].0, points[points.len() - 1].0);
+        let mid = 0.5 * (a + b);
+        let target = curve(points.iter().copied(), (a, b));
+        let across = curve(
+            points
+                .iter()
+                .map(|&(t, _)| (t, target.eval(t) + SLOPE * (t - mid))),
+            (a, b),
+        );
+        let far: Vec<f64> = points
+            .iter()
+            .map(|p| p.0)
+            .filter(|t| (t - mid).abs() > 3.0)
+            .collect();
+        for k in 0..PLANTED {
+            let t = far[k * far.len() / PLANTED];
+            sim.photons.t.push(t);
+            sim.photons.range.push(across.eval(t));
+        }
+        let pass = Pass::new(&sim.photons).unwrap();
+        let start = target.eval(a);
+        let (target, across) = (track(target), track(across));
+        assert!(significant(&pass, &across, &[], &cfg));
+        assert!(!significant(&pass, &across, &[&target], &cfg));
+        let mut found = vec![
+            (on(&pass, &across.fit, &cfg), across),
+            (on(&pass, &target.fit, &cfg), target),
+        ];
+        let shared = found[0].0.iter().filter(|i| found[1].0.contains(i)).count();
+        assert!(2 * shared < found[0].0.len(), "not a duplicate");
+        prune(&pass, &mut found, &cfg);
+        assert_eq!(found.len(), 1);
+        assert_eq!(found[0].1.fit.eval(a), start);
+    }
 
     #[test]
     fn the_polish_refits_until_its_fit_settles() {
