@@ -78,6 +78,9 @@ const SPREAD: i64 = 2;
 /// The null's best rigid scores that set its tail.
 const NULL_TAIL: usize = 50;
 
+/// Nulls whose bests judge a rigid curve the first null's tail cannot (`rigid_seed`).
+const NULLS: usize = 16;
+
 /// Rigid curves refined on the photons, the pass's and the null's alike.
 const REFINED: usize = 2 * NULL_TAIL;
 
@@ -336,47 +339,90 @@ impl<'a> InRange<'a> {
 
 /// The rigid curve's seed, where its refined score (`refine`) beats what the same search
 /// reaches on the pass with every pulse's photons shifted by a random offset, wrapping inside
-/// the gate (tracks destroyed, rates kept, as the votes' null model): the null's best refined
-/// scores are an exponential tail, `P(max > x) = k e^(-(x - x_k) / beta)` with `x_k` its
-/// `k`-th best and `beta` the mean excess over it, and the curve must pass the `x` where that
-/// is `cfg.false_alarm`. Empty where it does not; then the growth and its significance test
-/// judge the seed as any other.
+/// the gate (tracks destroyed, rates kept, as the votes' null model), at `cfg.false_alarm`.
+/// Empty where it does not; then the growth and its significance test judge the seed as any
+/// other.
+///
+/// One null's best refined scores first, read as an exponential tail, `P(max > x) = k
+/// e^(-(x - x_k) / beta)` with `x_k` its `k`-th best and `beta` the mean excess over it: a
+/// curve above the `x` where that is `cfg.false_alarm` passes. That tail is conservative (the
+/// grid picks the curves to refine, so the `k`-th best refined lies below the `k`-th best
+/// curve, and `beta` comes out two to three times the spread of the best itself), so a curve
+/// between the null's best and that `x` must beat `NULLS` nulls' bests, each one, and the
+/// value a Gumbel distribution fitted to them by its moments exceeds with probability
+/// `cfg.false_alarm / 2` (halved for the fit's own spread: on the 40 null bests of a -30 dB
+/// scene, the quantiles of fits to 16 of them give 1.8 times the stated rate, on average,
+/// under the fit to all 40).
 pub(crate) fn rigid_seed(pass: &Pass, cfg: &Config, taken: &[bool], rigid: &Rigid) -> Vec<usize> {
     let g = Grid::new(pass, cfg);
-    let extent = g.extent;
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(0x7670_6263);
-    let n_pulses = pass.pulse.last().map_or(0, |&p| p as usize + 1);
-    let shift: Vec<f64> = (0..n_pulses).map(|_| rng.gen::<f64>() * extent).collect();
-    let y: Vec<f64> = (0..pass.len())
-        .map(|i| {
-            pass.y_lo + (pass.y[i] - pass.y_lo + shift[pass.pulse[i] as usize]).rem_euclid(extent)
-        })
-        .collect();
-    let score = block_scores(&g, pass, &y, taken);
-    let mut totals_of = Vec::new();
-    let curves: Vec<(u32, Parabola)> = (-MAX_TURN..=MAX_TURN)
-        .flat_map(|turn| {
-            totals(&g, &score, turn, &mut totals_of);
-            rigid_curves(&g, &score, &totals_of, turn)
-        })
-        .collect();
-    let null_curves: Vec<Parabola> = best_distinct(curves).into_iter().map(|c| c.1).collect();
-    let null = refined(&g, pass, (&y, taken), cfg.jitter, &null_curves);
-    let k = NULL_TAIL.min(null.len());
-    if k < 2 {
-        return Vec::new();
-    }
-    let x_k = null[k - 1].0 as f64;
-    let excess = null[..k - 1].iter().map(|c| c.0 as f64 - x_k).sum::<f64>() / (k - 1) as f64;
-    let threshold = x_k + excess.max(1.0) * (k as f64 / cfg.false_alarm).ln();
     let refined = refined(&g, pass, (&pass.y, taken), cfg.jitter, &rigid.curves);
     let Some((best, curve)) = refined.first() else {
         return Vec::new();
     };
-    if (*best as f64) <= threshold {
+    let best = *best as f64;
+    let null = null_scores(&g, pass, cfg, taken, 0);
+    let k = NULL_TAIL.min(null.len());
+    if k < 2 || best <= null[0] as f64 {
         return Vec::new();
     }
+    let x_k = null[k - 1] as f64;
+    let excess = null[..k - 1].iter().map(|&c| c as f64 - x_k).sum::<f64>() / (k - 1) as f64;
+    let tail = x_k + excess.max(1.0) * (k as f64 / cfg.false_alarm).ln();
+    if best <= tail {
+        // Each null the curve beats brings the next: on noise it beats one in two, so the
+        // others are seldom run.
+        let mut bests = vec![f64::from(null[0])];
+        for rep in 1..NULLS as u64 {
+            let b = null_scores(&g, pass, cfg, taken, rep)
+                .first()
+                .map_or(0.0, |&b| f64::from(b));
+            if best <= b {
+                return Vec::new();
+            }
+            bests.push(b);
+        }
+        if best <= gumbel_quantile(&bests, 0.5 * cfg.false_alarm) {
+            return Vec::new();
+        }
+    }
     along(pass, cfg, taken, curve)
+}
+
+/// The refined scores, best first, of the rigid search on the pass with every pulse's photons
+/// shifted by a random offset (the `rep`-th draw), wrapping inside the gate.
+fn null_scores(g: &Grid, pass: &Pass, cfg: &Config, taken: &[bool], rep: u64) -> Vec<u32> {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(0x7670_6263 + rep);
+    let n_pulses = pass.pulse.last().map_or(0, |&p| p as usize + 1);
+    let shift: Vec<f64> = (0..n_pulses).map(|_| rng.gen::<f64>() * g.extent).collect();
+    let y: Vec<f64> = (0..pass.len())
+        .map(|i| {
+            pass.y_lo + (pass.y[i] - pass.y_lo + shift[pass.pulse[i] as usize]).rem_euclid(g.extent)
+        })
+        .collect();
+    let score = block_scores(g, pass, &y, taken);
+    let mut totals_of = Vec::new();
+    let curves: Vec<(u32, Parabola)> = (-MAX_TURN..=MAX_TURN)
+        .flat_map(|turn| {
+            totals(g, &score, turn, &mut totals_of);
+            rigid_curves(g, &score, &totals_of, turn)
+        })
+        .collect();
+    let null_curves: Vec<Parabola> = best_distinct(curves).into_iter().map(|c| c.1).collect();
+    refined(g, pass, (&y, taken), cfg.jitter, &null_curves)
+        .into_iter()
+        .map(|c| c.0)
+        .collect()
+}
+
+/// The value a Gumbel distribution, fitted to `x` by its mean and variance, exceeds with
+/// probability `alpha`.
+fn gumbel_quantile(x: &[f64], alpha: f64) -> f64 {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    let beta = var.sqrt() * 6f64.sqrt() / std::f64::consts::PI;
+    let mode = mean - 0.577_215_664_9 * beta;
+    mode - beta * (-(-alpha).ln_1p()).ln()
 }
 
 /// The seeds of the `k` best rigid curves, refined on the pass's photons, for the found tracks
@@ -810,6 +856,39 @@ mod tests {
     }
 
     #[test]
+    fn a_curve_the_first_null_cannot_judge_is_judged_by_more() {
+        // Seed 10 of the -30 dB preset: its refined rigid curve beats the first null's best
+        // but not that null's exponential tail (6.31 nats of the 6.91 needed, 2026-12-14),
+        // and beats the Gumbel quantile of 16 nulls' bests.
+        let sim = faint(10);
+        let seed = rigid(&sim);
+        let held = seed.iter().filter(|&&i| sim.truth[i] != 0).count();
+        let total = sim.truth.iter().filter(|&&s| s != 0).count();
+        assert!(
+            held * 10 >= total * 8 && held * 3 >= seed.len(),
+            "{held} of {total} signal photons in a seed of {}",
+            seed.len()
+        );
+    }
+
+    #[test]
+    fn the_gumbel_quantile_is_that_of_the_distribution_fitted() {
+        // Quantiles of a Gumbel (mode 90, scale 2) at evenly spaced probabilities: their
+        // moments are the distribution's, and so is the fitted tail.
+        let (mode, beta) = (90.0, 2.0);
+        let x: Vec<f64> = (0..4000)
+            .map(|i| mode - beta * (-((i as f64 + 0.5) / 4000.0).ln()).ln())
+            .collect();
+        let exact = mode - beta * (-(-1e-3f64).ln_1p()).ln();
+        assert!((exact - 103.8).abs() < 0.1, "{exact}");
+        let fitted = gumbel_quantile(&x, 1e-3);
+        assert!(
+            (fitted - exact).abs() < 0.05 * beta,
+            "{fitted} against {exact}"
+        );
+    }
+
+    #[test]
     fn a_rigid_curve_is_carried_onto_its_photons() {
         // The parabola through the -30 dB target's signal photons in grid coordinates, put one
         // jitter (half an offset bin) aside: its band of one jitter then holds about half the
@@ -892,13 +971,14 @@ mod tests {
 
     #[test]
     fn the_seed_does_not_depend_on_the_thread_count() {
-        let sim = faint(4);
+        // Seed 10's rigid curve is judged by the nulls' Gumbel, seed 4's by the first tail.
+        let (sim, gray) = (faint(4), faint(10));
         let run = |threads| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .unwrap();
-            pool.install(|| (seed(&sim), rigid(&sim)))
+            pool.install(|| (seed(&sim), rigid(&sim), rigid(&gray)))
         };
         assert_eq!(run(1), run(3));
     }
