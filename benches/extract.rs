@@ -125,6 +125,13 @@ fn faint_scene(c: &mut Criterion) {
     whole_extract(c, "faint scene", "vbspc cpu, m30db", &sc);
 }
 
+/// The whole extract on noise alone (the `noise` preset, 4 photons a pulse): every search
+/// runs, and where its best rigid curve beats the first null's best, more nulls judge it.
+fn noise_scene(c: &mut Criterion) {
+    let sc = Scenario::preset("noise").unwrap();
+    whole_extract(c, "noise scene", "vbspc cpu, noise", &sc);
+}
+
 /// The whole extract on two targets at -20 dB (the `two` preset, 20 noise photons a pulse):
 /// the windows find sparse tracks, so the search runs and its rigid curves contest them.
 fn two_targets(c: &mut Criterion) {
@@ -141,6 +148,7 @@ criterion_group!(
     issue_scene,
     track_before_detect,
     faint_scene,
+    noise_scene,
     two_targets
 );
 criterion_main!(benches);
