@@ -11,7 +11,7 @@ use crate::fit::{
 };
 use crate::photons::Photons;
 use crate::stats::{band, chauvenet, f1_cut, ln_poisson_tail, mixture};
-use crate::track_before_detect::{self, Rigid, Search};
+use crate::track_before_detect::{self, Nulls, Rigid, Search};
 use crate::vote::{
     partner_ranges, VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS, MAX_CURV,
 };
@@ -674,13 +674,15 @@ fn claimed(pass: &Pass, found: &[(Vec<usize>, Track)]) -> Vec<bool> {
 }
 
 /// The tail every method shares: seeds (photon sets, time-order indices) grown into fitted
-/// tracks, tested for significance and merged into `found`. Says whether a track was added.
+/// tracks, tested for significance (and, for the chain's seeds, against the rigid search's
+/// `nulls`) and merged into `found`. Says whether a track was added.
 fn adopt(
     pass: &Pass,
     seeds: Vec<Vec<usize>>,
     w: f64,
     cfg: &Config,
     found: &mut Vec<(Vec<usize>, Track)>,
+    mut nulls: Option<&mut Nulls>,
 ) -> bool {
     let mut claimed = claimed(pass, found);
     let mut added = false;
@@ -698,6 +700,11 @@ fn adopt(
         if shared * 2 >= members.len() || !significant(pass, &track, &[], cfg) {
             continue;
         }
+        if let Some(nulls) = nulls.as_deref_mut() {
+            if !nulls.beaten_by_track(&track.fit) {
+                continue;
+            }
+        }
         for &i in &members {
             claimed[i] = true;
         }
@@ -709,8 +716,8 @@ fn adopt(
 }
 
 /// A search's seeds in turn: the chain's, and where the growth refuses it (or there is none),
-/// the best refined rigid curve's, which must first beat the same search on scrambled pulses
-/// (`track_before_detect::rigid_seed`).
+/// the best refined rigid curve's; each must first beat the same search on scrambled pulses
+/// (`track_before_detect::Nulls`).
 fn adopt_search(
     pass: &Pass,
     seed: Vec<usize>,
@@ -720,14 +727,15 @@ fn adopt_search(
     cfg: &Config,
     found: &mut Vec<(Vec<usize>, Track)>,
 ) -> bool {
-    if !seed.is_empty() && adopt(pass, vec![seed], w, cfg, found) {
+    let mut nulls = Nulls::new(pass, cfg, taken);
+    if !seed.is_empty() && adopt(pass, vec![seed], w, cfg, found, Some(&mut nulls)) {
         return true;
     }
     let Some(rigid) = rigid else {
         return false;
     };
-    let seed = track_before_detect::rigid_seed(pass, cfg, taken, &rigid);
-    !seed.is_empty() && adopt(pass, vec![seed], w, cfg, found)
+    let seed = track_before_detect::rigid_seed(pass, cfg, &rigid, &mut nulls);
+    !seed.is_empty() && adopt(pass, vec![seed], w, cfg, found, None)
 }
 
 /// Photons within the fixed significance band (two jitters) of a track's fit over its span:
@@ -803,15 +811,15 @@ fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) 
 /// the most photons with it: it replaces that track where it explains more photons (a track
 /// grown from a local seed can follow the target for part of the pass and bend onto noise past
 /// it). A seed that shares no photon with any track is another target's, or noise's: adopted
-/// as any seed is, on significance, where `may_adopt` (a rigid curve's seed has passed no
-/// null). True where it was.
+/// as the chain's seed is, on significance and against the `nulls`, where there are any (a
+/// rigid curve's seed may only replace). True where it was.
 fn contest(
     pass: &Pass,
     found: &mut Vec<(Vec<usize>, Track)>,
     seed: Vec<usize>,
     w: f64,
     cfg: &Config,
-    may_adopt: bool,
+    nulls: Option<&mut Nulls>,
 ) -> bool {
     let shared = |members: &[usize]| {
         seed.iter()
@@ -827,7 +835,7 @@ fn contest(
         return false;
     };
     if n == 0 {
-        return may_adopt && adopt(pass, vec![seed], w, cfg, found);
+        return nulls.is_some() && adopt(pass, vec![seed], w, cfg, found, nulls);
     }
     if let Some(regrown) = grow(pass, &seed, w, cfg) {
         if in_band(pass, &regrown.1, cfg) > in_band(pass, &found[k].1, cfg) {
@@ -1139,7 +1147,7 @@ pub(crate) fn extract_seeded(
     timings.push(("seeds", clock.elapsed().as_secs_f64()));
     let clock = Instant::now();
     let mut found = Vec::new();
-    adopt(&pass, seeds, w, cfg, &mut found);
+    adopt(&pass, seeds, w, cfg, &mut found, None);
     timings.push(("cluster+fit", clock.elapsed().as_secs_f64()));
     let (labels, tracks) = conclude(&pass, found, photons.len(), cfg, &mut timings);
     Ok(Extraction {
@@ -1185,6 +1193,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             w,
             cfg,
             &mut found,
+            None,
         );
         timings.push(("cluster+fit", clock.elapsed().as_secs_f64()));
         if added {
@@ -1263,11 +1272,14 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         let free = claimed(&pass, &found).iter().filter(|&&c| !c).count();
         pass.rho = pass.noise_density(free);
         if !chain.is_empty() {
-            more = contest(&pass, &mut found, std::mem::take(&mut chain), w, cfg, true);
+            let none = vec![false; pass.len()];
+            let mut nulls = Nulls::new(&pass, cfg, &none);
+            let seed = std::mem::take(&mut chain);
+            more = contest(&pass, &mut found, seed, w, cfg, Some(&mut nulls));
         }
         if let Some(rigid) = &rigid {
             for seed in track_before_detect::contenders(&pass, cfg, rigid, cfg.max_targets) {
-                contest(&pass, &mut found, seed, w, cfg, false);
+                contest(&pass, &mut found, seed, w, cfg, None);
             }
         }
         settle(&pass, &mut found, w, cfg);

@@ -38,7 +38,7 @@ use rayon::prelude::*;
 
 use crate::error::Result;
 use crate::extract::{Config, Pass};
-use crate::fit::{fit_bic, fit_poly, Fit};
+use crate::fit::{fit_bic, fit_poly, Fit, Piecewise};
 use crate::photons::Photons;
 use crate::stats::mixture;
 
@@ -337,53 +337,120 @@ impl<'a> InRange<'a> {
     }
 }
 
-/// The rigid curve's seed, where its refined score (`refine`) beats what the same search
-/// reaches on the pass with every pulse's photons shifted by a random offset, wrapping inside
-/// the gate (tracks destroyed, rates kept, as the votes' null model), at `cfg.false_alarm`.
-/// Empty where it does not; then the growth and its significance test judge the seed as any
-/// other.
+/// What the rigid search reaches on the pass with every pulse's photons shifted by a random
+/// offset, wrapping inside the gate (tracks destroyed, rates kept, as the votes' null model):
+/// the judge of what the track-before-detect search finds, the rigid curve's seed and the
+/// chain's, at `cfg.false_alarm`. The nulls are drawn as a judgement needs them and kept for
+/// the next.
 ///
 /// One null's best refined scores first, read as an exponential tail, `P(max > x) = k
 /// e^(-(x - x_k) / beta)` with `x_k` its `k`-th best and `beta` the mean excess over it: a
-/// curve above the `x` where that is `cfg.false_alarm` passes. That tail is conservative (the
+/// count above the `x` where that is `cfg.false_alarm` passes. That tail is conservative (the
 /// grid picks the curves to refine, so the `k`-th best refined lies below the `k`-th best
-/// curve, and `beta` comes out two to three times the spread of the best itself), so a curve
+/// curve, and `beta` comes out two to three times the spread of the best itself), so a count
 /// between the null's best and that `x` must beat `NULLS` nulls' bests, each one, and the
 /// value a Gumbel distribution fitted to them by its moments exceeds with probability
 /// `cfg.false_alarm / 2` (halved for the fit's own spread: on the 40 null bests of a -30 dB
 /// scene, the quantiles of fits to 16 of them give 1.8 times the stated rate, on average,
 /// under the fit to all 40).
-pub(crate) fn rigid_seed(pass: &Pass, cfg: &Config, taken: &[bool], rigid: &Rigid) -> Vec<usize> {
-    let g = Grid::new(pass, cfg);
-    let refined = refined(&g, pass, (&pass.y, taken), cfg.jitter, &rigid.curves);
+pub(crate) struct Nulls<'a> {
+    g: Grid,
+    pass: &'a Pass,
+    cfg: &'a Config,
+    taken: &'a [bool],
+    /// The first null's refined scores, best first, and the threshold of their tail.
+    first: Option<(Vec<u32>, f64)>,
+    /// The bests of the nulls drawn, the first's included.
+    bests: Vec<f64>,
+}
+
+impl<'a> Nulls<'a> {
+    pub(crate) fn new(pass: &'a Pass, cfg: &'a Config, taken: &'a [bool]) -> Self {
+        Nulls {
+            g: Grid::new(pass, cfg),
+            pass,
+            cfg,
+            taken,
+            first: None,
+            bests: Vec::new(),
+        }
+    }
+
+    /// Does a count of photons within `BAND` jitters of a curve beat the nulls?
+    fn beaten_by(&mut self, x: f64) -> bool {
+        let (g, pass, cfg, taken) = (&self.g, self.pass, self.cfg, self.taken);
+        let (null, tail) = self.first.get_or_insert_with(|| {
+            let null = null_scores(g, pass, cfg, taken, 0);
+            let k = NULL_TAIL.min(null.len());
+            let tail = if k < 2 {
+                f64::INFINITY
+            } else {
+                let x_k = null[k - 1] as f64;
+                let excess =
+                    null[..k - 1].iter().map(|&c| c as f64 - x_k).sum::<f64>() / (k - 1) as f64;
+                x_k + excess.max(1.0) * (k as f64 / cfg.false_alarm).ln()
+            };
+            (null, tail)
+        });
+        let Some(&first) = null.first() else {
+            return false;
+        };
+        if x <= f64::from(first) {
+            return false;
+        }
+        if x > *tail {
+            return true;
+        }
+        if self.bests.is_empty() {
+            self.bests.push(f64::from(first));
+        }
+        // Each null the count beats brings the next: on noise it beats one in two, so the
+        // others are seldom drawn.
+        if self.bests.iter().any(|&b| x <= b) {
+            return false;
+        }
+        while self.bests.len() < NULLS {
+            let rep = self.bests.len() as u64;
+            let b = null_scores(g, pass, cfg, taken, rep)
+                .first()
+                .map_or(0.0, |&b| f64::from(b));
+            self.bests.push(b);
+            if x <= b {
+                return false;
+            }
+        }
+        x > gumbel_quantile(&self.bests, 0.5 * cfg.false_alarm)
+    }
+
+    /// Does a found track, counted as a rigid curve is (the photons not taken within `BAND`
+    /// jitters of its fit), beat the nulls? Section 8's test counts the distinct polynomials
+    /// a band can follow, not the freedom a chain has, and passed one chain on noise.
+    pub(crate) fn beaten_by_track(&mut self, fit: &Piecewise) -> bool {
+        let h = BAND * self.cfg.jitter;
+        let n = self
+            .pass
+            .within(fit.span())
+            .filter(|&i| !self.taken[i] && (self.pass.r[i] - fit.eval(self.pass.t[i])).abs() <= h)
+            .count();
+        self.beaten_by(n as f64)
+    }
+}
+
+/// The rigid curve's seed, where its refined score (`refine`) beats the nulls. Empty where it
+/// does not; then the growth and its significance test judge the seed as any other.
+pub(crate) fn rigid_seed(
+    pass: &Pass,
+    cfg: &Config,
+    rigid: &Rigid,
+    nulls: &mut Nulls,
+) -> Vec<usize> {
+    let taken = nulls.taken;
+    let refined = refined(&nulls.g, pass, (&pass.y, taken), cfg.jitter, &rigid.curves);
     let Some((best, curve)) = refined.first() else {
         return Vec::new();
     };
-    let best = *best as f64;
-    let null = null_scores(&g, pass, cfg, taken, 0);
-    let k = NULL_TAIL.min(null.len());
-    if k < 2 || best <= null[0] as f64 {
+    if !nulls.beaten_by(f64::from(*best)) {
         return Vec::new();
-    }
-    let x_k = null[k - 1] as f64;
-    let excess = null[..k - 1].iter().map(|&c| c as f64 - x_k).sum::<f64>() / (k - 1) as f64;
-    let tail = x_k + excess.max(1.0) * (k as f64 / cfg.false_alarm).ln();
-    if best <= tail {
-        // Each null the curve beats brings the next: on noise it beats one in two, so the
-        // others are seldom run.
-        let mut bests = vec![f64::from(null[0])];
-        for rep in 1..NULLS as u64 {
-            let b = null_scores(&g, pass, cfg, taken, rep)
-                .first()
-                .map_or(0.0, |&b| f64::from(b));
-            if best <= b {
-                return Vec::new();
-            }
-            bests.push(b);
-        }
-        if best <= gumbel_quantile(&bests, 0.5 * cfg.false_alarm) {
-            return Vec::new();
-        }
     }
     along(pass, cfg, taken, curve)
 }
@@ -832,7 +899,7 @@ mod tests {
         let Search::Seed(_, Some(curve)) = search(&pass, &cfg, &none) else {
             panic!("no rigid curve");
         };
-        rigid_seed(&pass, &cfg, &none, &curve)
+        rigid_seed(&pass, &cfg, &curve, &mut Nulls::new(&pass, &cfg, &none))
             .iter()
             .map(|&i| pass.idx[i] as usize)
             .collect()
@@ -869,6 +936,33 @@ mod tests {
             "{held} of {total} signal photons in a seed of {}",
             seed.len()
         );
+    }
+
+    #[test]
+    fn a_track_is_judged_by_the_nulls_as_a_rigid_curve_is() {
+        // The -30 dB preset's target (seed 4) as the fit through its signal photons beats the
+        // nulls; the same fit a metre aside, over noise alone, does not.
+        let sim = faint(4);
+        let pass = Pass::new(&sim.photons).unwrap();
+        let cfg = Config::default();
+        let none = vec![false; pass.len()];
+        let (a, b) = (pass.t[0], pass.t[pass.len() - 1]);
+        let fit_of = |off: f64| {
+            let (t, r): (Vec<f64>, Vec<f64>) = (0..pass.len())
+                .filter(|&i| sim.truth[pass.idx[i] as usize] != 0)
+                .map(|i| (pass.t[i], pass.r[i] + off))
+                .unzip();
+            Piecewise {
+                segments: vec![crate::fit::Segment {
+                    t_start: a,
+                    t_end: b,
+                    fit: fit_poly(&t, &r, None, 2, false).unwrap(),
+                }],
+            }
+        };
+        let mut nulls = Nulls::new(&pass, &cfg, &none);
+        assert!(nulls.beaten_by_track(&fit_of(0.0)));
+        assert!(!nulls.beaten_by_track(&fit_of(1.0)));
     }
 
     #[test]
