@@ -674,8 +674,9 @@ fn claimed(pass: &Pass, found: &[(Vec<usize>, Track)]) -> Vec<bool> {
 }
 
 /// The tail every method shares: seeds (photon sets, time-order indices) grown into fitted
-/// tracks, tested for significance (and, for the chain's seeds, against the rigid search's
-/// `nulls`) and merged into `found`. Says whether a track was added.
+/// tracks, tested for significance (and, for the chain's seeds, checked against the rigid
+/// search's `nulls`: `Nulls::stands_above`) and merged into `found`. Says whether a track was
+/// added.
 fn adopt(
     pass: &Pass,
     seeds: Vec<Vec<usize>>,
@@ -701,7 +702,7 @@ fn adopt(
             continue;
         }
         if let Some(nulls) = nulls.as_deref_mut() {
-            if !nulls.beaten_by_track(&track.fit) {
+            if !nulls.stands_above(&track.fit) {
                 continue;
             }
         }
@@ -811,8 +812,8 @@ fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) 
 /// the most photons with it: it replaces that track where it explains more photons (a track
 /// grown from a local seed can follow the target for part of the pass and bend onto noise past
 /// it). A seed that shares no photon with any track is another target's, or noise's: adopted
-/// as the chain's seed is, on significance and against the `nulls`, where there are any (a
-/// rigid curve's seed may only replace). True where it was.
+/// as the chain's seed is, on significance and checked against the `nulls`, where there are
+/// any (a rigid curve's seed may only replace). True where it was.
 fn contest(
     pass: &Pass,
     found: &mut Vec<(Vec<usize>, Track)>,

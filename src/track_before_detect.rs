@@ -339,9 +339,8 @@ impl<'a> InRange<'a> {
 
 /// What the rigid search reaches on the pass with every pulse's photons shifted by a random
 /// offset, wrapping inside the gate (tracks destroyed, rates kept, as the votes' null model):
-/// the judge of what the track-before-detect search finds, the rigid curve's seed and the
-/// chain's, at `cfg.false_alarm`. The nulls are drawn as a judgement needs them and kept for
-/// the next.
+/// the judge of the rigid curve's seed, at `cfg.false_alarm`, and a check on the chain's find
+/// (`stands_above`). The nulls are drawn as a judgement needs them and kept for the next.
 ///
 /// One null's best refined scores first, read as an exponential tail, `P(max > x) = k
 /// e^(-(x - x_k) / beta)` with `x_k` its `k`-th best and `beta` the mean excess over it: a
@@ -376,10 +375,10 @@ impl<'a> Nulls<'a> {
         }
     }
 
-    /// Does a count of photons within `BAND` jitters of a curve beat the nulls?
-    fn beaten_by(&mut self, x: f64) -> bool {
+    /// The first null's refined scores, best first, and the threshold of their tail.
+    fn first(&mut self) -> &(Vec<u32>, f64) {
         let (g, pass, cfg, taken) = (&self.g, self.pass, self.cfg, self.taken);
-        let (null, tail) = self.first.get_or_insert_with(|| {
+        self.first.get_or_insert_with(|| {
             let null = null_scores(g, pass, cfg, taken, 0);
             let k = NULL_TAIL.min(null.len());
             let tail = if k < 2 {
@@ -391,18 +390,22 @@ impl<'a> Nulls<'a> {
                 x_k + excess.max(1.0) * (k as f64 / cfg.false_alarm).ln()
             };
             (null, tail)
-        });
-        let Some(&first) = null.first() else {
-            return false;
-        };
-        if x <= f64::from(first) {
+        })
+    }
+
+    /// Does a count of photons within `BAND` jitters of a curve beat the nulls?
+    fn beaten_by(&mut self, x: f64) -> bool {
+        let (null, tail) = self.first();
+        let (first, tail) = (null.first().map_or(f64::INFINITY, |&b| f64::from(b)), *tail);
+        if x <= first {
             return false;
         }
-        if x > *tail {
+        if x > tail {
             return true;
         }
+        let (g, pass, cfg, taken) = (&self.g, self.pass, self.cfg, self.taken);
         if self.bests.is_empty() {
-            self.bests.push(f64::from(first));
+            self.bests.push(first);
         }
         // Each null the count beats brings the next: on noise it beats one in two, so the
         // others are seldom drawn.
@@ -423,16 +426,18 @@ impl<'a> Nulls<'a> {
     }
 
     /// Does a found track, counted as a rigid curve is (the photons not taken within `BAND`
-    /// jitters of its fit), beat the nulls? Section 8's test counts the distinct polynomials
-    /// a band can follow, not the freedom a chain has, and passed one chain on noise.
-    pub(crate) fn beaten_by_track(&mut self, fit: &Piecewise) -> bool {
+    /// jitters of its fit), stand above the first null's best? The chain's find has passed
+    /// the significance test, whose trials count the distinct polynomials a band can follow,
+    /// not the freedom of a chain that may step aside in every block: a find no better than
+    /// noise's best parabola owes its count to that freedom.
+    pub(crate) fn stands_above(&mut self, fit: &Piecewise) -> bool {
         let h = BAND * self.cfg.jitter;
         let n = self
             .pass
             .within(fit.span())
             .filter(|&i| !self.taken[i] && (self.pass.r[i] - fit.eval(self.pass.t[i])).abs() <= h)
             .count();
-        self.beaten_by(n as f64)
+        (n as f64) > self.first().0.first().map_or(0.0, |&b| f64::from(b))
     }
 }
 
@@ -939,9 +944,10 @@ mod tests {
     }
 
     #[test]
-    fn a_track_is_judged_by_the_nulls_as_a_rigid_curve_is() {
-        // The -30 dB preset's target (seed 4) as the fit through its signal photons beats the
-        // nulls; the same fit a metre aside, over noise alone, does not.
+    fn a_track_must_stand_above_the_first_nulls_best() {
+        // The -30 dB preset's target (seed 4) as the fit through its signal photons stands above
+        // the best the rigid search reaches on scrambled pulses; the same fit a metre aside,
+        // over noise alone, does not.
         let sim = faint(4);
         let pass = Pass::new(&sim.photons).unwrap();
         let cfg = Config::default();
@@ -961,8 +967,8 @@ mod tests {
             }
         };
         let mut nulls = Nulls::new(&pass, &cfg, &none);
-        assert!(nulls.beaten_by_track(&fit_of(0.0)));
-        assert!(!nulls.beaten_by_track(&fit_of(1.0)));
+        assert!(nulls.stands_above(&fit_of(0.0)));
+        assert!(!nulls.stands_above(&fit_of(1.0)));
     }
 
     #[test]
