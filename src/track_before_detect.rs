@@ -910,18 +910,23 @@ mod tests {
             .collect()
     }
 
+    /// The seed (input indices) holds at least `share` of the signal photons, and is at least
+    /// a third signal.
+    fn assert_follows(sim: &Simulation, seed: &[usize], share: f64) {
+        let held = seed.iter().filter(|&&i| sim.truth[i] != 0).count();
+        let total = sim.truth.iter().filter(|&&s| s != 0).count();
+        assert!(
+            held as f64 >= share * total as f64 && held * 3 >= seed.len(),
+            "{held} of {total} signal photons in a seed of {}",
+            seed.len()
+        );
+    }
+
     #[test]
     fn the_rigid_curve_beats_the_null_on_a_target_and_not_on_noise() {
         // Seed 4 of the -30 dB preset: 160 signal photons, all in the chain's seed too.
         let sim = faint(4);
-        let seed = rigid(&sim);
-        let held = seed.iter().filter(|&&i| sim.truth[i] != 0).count();
-        let total = sim.truth.iter().filter(|&&s| s != 0).count();
-        assert!(
-            held * 20 >= total * 17 && held * 3 >= seed.len(),
-            "{held} of {total} signal photons in a seed of {}",
-            seed.len()
-        );
+        assert_follows(&sim, &rigid(&sim), 0.85);
         // The best of all parabolas through noise alone scores as the null's do.
         let noise = simulate(&Scenario::preset("noise").unwrap());
         assert_eq!(rigid(&noise), Vec::<usize>::new());
@@ -933,14 +938,7 @@ mod tests {
         // but not that null's exponential tail (6.31 nats of the 6.91 needed, 2026-12-14),
         // and beats the Gumbel quantile of 16 nulls' bests.
         let sim = faint(10);
-        let seed = rigid(&sim);
-        let held = seed.iter().filter(|&&i| sim.truth[i] != 0).count();
-        let total = sim.truth.iter().filter(|&&s| s != 0).count();
-        assert!(
-            held * 10 >= total * 8 && held * 3 >= seed.len(),
-            "{held} of {total} signal photons in a seed of {}",
-            seed.len()
-        );
+        assert_follows(&sim, &rigid(&sim), 0.8);
     }
 
     #[test]
