@@ -717,8 +717,9 @@ fn adopt(
 }
 
 /// A search's seeds in turn: the chain's, and where the growth refuses it (or there is none),
-/// the best refined rigid curve's; each must first beat the same search on scrambled pulses
-/// (`track_before_detect::Nulls`).
+/// the best refined rigid curve's, judged by the same search on scrambled pulses
+/// (`track_before_detect::Nulls`): the chain's find must stand above its first null's best,
+/// the rigid curve beat its nulls at `false_alarm`.
 fn adopt_search(
     pass: &Pass,
     seed: Vec<usize>,
