@@ -125,6 +125,16 @@ fn faint_scene(c: &mut Criterion) {
     whole_extract(c, "faint scene", "vbspc cpu, m30db", &sc);
 }
 
+/// The whole extract where the rigid curve's count lies between the first null's best and its
+/// tail, so that 16 nulls judge it: the -30 dB preset at seed 10.
+fn gray_scene(c: &mut Criterion) {
+    let sc = Scenario {
+        seed: 10,
+        ..Scenario::preset("m30db").unwrap()
+    };
+    whole_extract(c, "gray scene", "vbspc cpu, m30db seed 10", &sc);
+}
+
 /// The whole extract on noise alone (the `noise` preset, 4 photons a pulse): every search
 /// runs, and where its best rigid curve beats the first null's best, more nulls judge it.
 fn noise_scene(c: &mut Criterion) {
@@ -148,6 +158,7 @@ criterion_group!(
     issue_scene,
     track_before_detect,
     faint_scene,
+    gray_scene,
     noise_scene,
     two_targets
 );

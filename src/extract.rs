@@ -1444,18 +1444,10 @@ mod tests {
             .collect();
         let (a, b) = (pass.t[0], pass.t[pass.len() - 1]);
         let fit_of = |ramp: f64| {
-            let (t, r): (Vec<f64>, Vec<f64>) = signal
+            let points = signal
                 .iter()
-                .map(|&i| (pass.t[i], pass.r[i] + ramp * (b - pass.t[i]) / (b - a)))
-                .unzip();
-            let fit = fit_poly(&t, &r, None, 2, false).unwrap();
-            Piecewise {
-                segments: vec![Segment {
-                    t_start: a,
-                    t_end: b,
-                    fit,
-                }],
-            }
+                .map(|&i| (pass.t[i], pass.r[i] + ramp * (b - pass.t[i]) / (b - a)));
+            curve(points, (a, b))
         };
         let truth = fit_of(0.0);
         let track = Track {
