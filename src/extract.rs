@@ -251,31 +251,12 @@ fn gate_track(t: &[f64], y: &[f64]) -> Option<Piecewise> {
     const BLOCK: usize = 16;
     let n = t.len();
     // A block also ends at 1/32 of the pass, so sparse data and gaps give short blocks.
-    let max_len = (t[n - 1] - t[0]) / 32.0;
-    let (mut mid, mut crowd) = ((vec![], vec![], vec![]), (vec![], vec![], vec![]));
-    let mut i = 0;
-    while i < n {
-        let mut j = i + 1;
-        while j < n && (j - i < BLOCK || t[j] == t[j - 1]) && t[j] - t[i] <= max_len {
-            j += 1;
-        }
-        if j - i >= BLOCK / 4 {
-            let mut v = y[i..j].to_vec();
-            v.sort_by(f64::total_cmp);
-            let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
-            let (lo, hi) = (v[0], v[v.len() - 1]);
-            let tm = 0.5 * (t[i] + t[j - 1]);
-            let iqr = q(0.75) - q(0.25);
-            mid.0.push(tm);
-            mid.1.push(0.5 * (lo + hi));
-            mid.2.push(hi - lo);
-            if j - i >= BLOCK / 2 && iqr < 0.25 * (hi - lo) {
-                crowd.0.push(tm);
-                crowd.1.push(q(0.5));
-                crowd.2.push(iqr);
-            }
-        }
-        i = j;
+    let (mut mid, mut crowd) = centres(t, y, BLOCK, (t[n - 1] - t[0]) / 32.0);
+    // Where too few are kept to follow the gate (a sparse pass of tens of records, often
+    // all signal, minutes long), blocks of the fewest photons kept, however long, follow it:
+    // without, the range itself (hundreds of kilometres of a LEO pass) would be the gate.
+    if mid.0.len() < 8 {
+        (mid, crowd) = centres(t, y, BLOCK / 4, f64::INFINITY);
     }
     // The motion must exceed the spread the block centres see: the gate's width for
     // mid-ranges, the signal's own spread for medians.
@@ -294,6 +275,42 @@ fn gate_track(t: &[f64], y: &[f64]) -> Option<Piecewise> {
         .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
     spread.sort_by(f64::total_cmp);
     (hi - lo > 0.5 * spread[spread.len() / 2]).then_some(g)
+}
+
+/// Times, centres and spreads of blocks of photons.
+type Centres = (Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// The blocks of `gate_track`, each of up to `block` photons (more where a pulse's photons
+/// would be split) within `max_len` seconds: the mid-ranges of those of at least `block / 4`
+/// photons, and the medians of the crowded ones of at least `block / 2`.
+fn centres(t: &[f64], y: &[f64], block: usize, max_len: f64) -> (Centres, Centres) {
+    let n = t.len();
+    let (mut mid, mut crowd) = ((vec![], vec![], vec![]), (vec![], vec![], vec![]));
+    let mut i = 0;
+    while i < n {
+        let mut j = i + 1;
+        while j < n && (j - i < block || t[j] == t[j - 1]) && t[j] - t[i] <= max_len {
+            j += 1;
+        }
+        if j - i >= block / 4 {
+            let mut v = y[i..j].to_vec();
+            v.sort_by(f64::total_cmp);
+            let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
+            let (lo, hi) = (v[0], v[v.len() - 1]);
+            let tm = 0.5 * (t[i] + t[j - 1]);
+            let iqr = q(0.75) - q(0.25);
+            mid.0.push(tm);
+            mid.1.push(0.5 * (lo + hi));
+            mid.2.push(hi - lo);
+            if j - i >= block / 2 && iqr < 0.25 * (hi - lo) {
+                crowd.0.push(tm);
+                crowd.1.push(q(0.5));
+                crowd.2.push(iqr);
+            }
+        }
+        i = j;
+    }
+    (mid, crowd)
 }
 
 /// The votes of one window length: the quantised input, the parameters and the per-anchor output.
@@ -1426,6 +1443,32 @@ mod tests {
         prune(&pass, &mut found, &cfg);
         assert_eq!(found.len(), 1);
         assert_eq!(found[0].1.fit.eval(a), start);
+    }
+
+    #[test]
+    fn a_sparse_pass_of_signal_alone_is_found_whole() {
+        // Forty records of a LEO pass over two minutes at 10 Hz, all signal (a station that
+        // kept only its returns), as YARL's Jason-2 pass of 2018-01-05 01:27: a block of 1/32
+        // of the pass holds one or two, so fewer than 8 blocks are kept and the gate would be
+        // the range itself, 600 km of it. Each record on one of the pulses, picked by a
+        // fixed-seed draw.
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(40);
+        let mut pulses: Vec<u32> = (0..40).map(|_| rng.gen_range(0..1200)).collect();
+        pulses.sort_unstable();
+        pulses.dedup();
+        let mut photons = Photons::default();
+        for &k in &pulses {
+            let t = 5250.0 + 0.1 * f64::from(k);
+            let x = 7000.0 * (t - 5200.0);
+            photons.push(
+                t,
+                (2.5e6f64.powi(2) + x * x).sqrt() + rng.gen_range(-0.01..0.01),
+            );
+        }
+        let cfg = Config::default();
+        let found = extract(&photons, &cfg, &crate::vote::CpuVote).unwrap();
+        assert_eq!(found.tracks.len(), 1);
+        assert!(found.labels.iter().all(|&l| l == 1), "{:?}", found.labels);
     }
 
     #[test]

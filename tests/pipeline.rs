@@ -740,9 +740,9 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
         .map(|l| l.split(',').collect())
         .collect();
     // Agreement with the station's flags (issue target: >= 0.95 on every pass with >= 50
-    // station-signal records, all of which meet it). Beacon-C pass 2 (47 records) is held near
-    // today's level so a regression fails. `None`: the station flagged nothing (SISL) or too
-    // little to hold.
+    // station-signal records, all of which meet it; so does YARL's pass of 40, all signal).
+    // Beacon-C pass 2 (47 records) is held near today's level so a regression fails. `None`:
+    // the station flagged nothing (SISL).
     let j = "jason2_20180105.frd";
     let floors = [
         ("7080_STELLA_crd_071220_2128_0.frd", 1, Some(0.95)),
@@ -765,7 +765,7 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
         (j, 12, Some(0.95)),
         (j, 13, Some(0.95)),
         (j, 14, Some(0.95)),
-        (j, 15, None),
+        (j, 15, Some(0.95)),
         (j, 16, Some(0.95)),
         (j, 17, Some(0.95)),
         (j, 18, Some(0.95)),
