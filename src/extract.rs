@@ -227,10 +227,37 @@ fn pulse_period(epochs: &[f64]) -> f64 {
 /// falls as 1/n, not 1/sqrt(n)). A block must be short against the track's motion, which is
 /// unknown at first, so the detrend is repeated on its own residual until the residual stands
 /// still: a fast pass (kilometres per second) needs two or three rounds, a fixed gate none.
+///
+/// Blocks end at 16 photons or 1/32 of the pass. Where most photons are too sparse for 16 in
+/// that time (a station's well-gated data, or the records it kept as signal, tens over
+/// minutes), many blocks are too short to be kept and the track goes unfollowed where they
+/// are; blocks of 4 photons however long are tried too, and kept where they leave the
+/// photons, in time order, at least twice as close to each other.
 fn detrend(t: &[f64], r: &[f64]) -> Vec<f64> {
+    const BLOCK: usize = 16;
+    let n = t.len();
+    let max_len = (t[n - 1] - t[0]) / 32.0;
+    let timed = detrend_by(t, r, BLOCK, max_len);
+    let runs = t
+        .windows(BLOCK)
+        .filter(|w| w[BLOCK - 1] - w[0] <= max_len)
+        .count();
+    if 2 * runs >= n {
+        return timed;
+    }
+    let long = detrend_by(t, r, BLOCK / 4, f64::INFINITY);
+    if 2.0 * median_step(&long) < median_step(&timed) {
+        long
+    } else {
+        timed
+    }
+}
+
+/// `detrend` with blocks of up to `block` photons within `max_len` seconds.
+fn detrend_by(t: &[f64], r: &[f64], block: usize, max_len: f64) -> Vec<f64> {
     let mut y = r.to_vec();
     for _ in 0..4 {
-        let Some(g) = gate_track(t, &y) else {
+        let Some(g) = gate_track(t, &y, block, max_len) else {
             break;
         };
         for (y, &t) in y.iter_mut().zip(t) {
@@ -240,6 +267,14 @@ fn detrend(t: &[f64], r: &[f64]) -> Vec<f64> {
     y
 }
 
+/// The median distance between photons next in time order: small where the residual is a
+/// track, a third of the gate where it is noise.
+fn median_step(y: &[f64]) -> f64 {
+    let mut d: Vec<f64> = y.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+    d.sort_by(f64::total_cmp);
+    d.get(d.len() / 2).copied().unwrap_or(0.0)
+}
+
 /// One round of `detrend`: the gate's motion in `y`, or `None` when it moves less than half
 /// the spread of the block centres (detrending it would only add that noise to the signal).
 /// A block's centre is its mid-range. Where blocks crowd (interquartile range under a quarter
@@ -247,43 +282,7 @@ fn detrend(t: &[f64], r: &[f64]) -> Vec<f64> {
 /// dominates, as in the sparse, well-gated data of many stations: then the gate is offset from
 /// the signal by the prediction's error, and the medians of the crowded blocks alone follow
 /// the signal instead.
-fn gate_track(t: &[f64], y: &[f64]) -> Option<Piecewise> {
-    const BLOCK: usize = 16;
-    let n = t.len();
-    // A block also ends at 1/32 of the pass, so sparse data and gaps give short blocks.
-    let (mut mid, mut crowd) = centres(t, y, BLOCK, (t[n - 1] - t[0]) / 32.0);
-    // Where too few are kept to follow the gate (a sparse pass of tens of records, often
-    // all signal, minutes long), blocks of the fewest photons kept, however long, follow it:
-    // without, the range itself (hundreds of kilometres of a LEO pass) would be the gate.
-    if mid.0.len() < 8 {
-        (mid, crowd) = centres(t, y, BLOCK / 4, f64::INFINITY);
-    }
-    // The motion must exceed the spread the block centres see: the gate's width for
-    // mid-ranges, the signal's own spread for medians.
-    let (bt, bm, mut spread) = if crowd.0.len() >= 8 && 2 * crowd.0.len() >= mid.0.len() {
-        crowd
-    } else {
-        mid
-    };
-    if bt.len() < 8 {
-        return None;
-    }
-    let g = fit_piecewise(&bt, &bm, None, Model::upto(3), 5)?;
-    let (lo, hi) = bt
-        .iter()
-        .map(|&x| g.eval(x))
-        .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-    spread.sort_by(f64::total_cmp);
-    (hi - lo > 0.5 * spread[spread.len() / 2]).then_some(g)
-}
-
-/// Times, centres and spreads of blocks of photons.
-type Centres = (Vec<f64>, Vec<f64>, Vec<f64>);
-
-/// The blocks of `gate_track`, each of up to `block` photons (more where a pulse's photons
-/// would be split) within `max_len` seconds: the mid-ranges of those of at least `block / 4`
-/// photons, and the medians of the crowded ones of at least `block / 2`.
-fn centres(t: &[f64], y: &[f64], block: usize, max_len: f64) -> (Centres, Centres) {
+fn gate_track(t: &[f64], y: &[f64], block: usize, max_len: f64) -> Option<Piecewise> {
     let n = t.len();
     let (mut mid, mut crowd) = ((vec![], vec![], vec![]), (vec![], vec![], vec![]));
     let mut i = 0;
@@ -310,7 +309,23 @@ fn centres(t: &[f64], y: &[f64], block: usize, max_len: f64) -> (Centres, Centre
         }
         i = j;
     }
-    (mid, crowd)
+    // The motion must exceed the spread the block centres see: the gate's width for
+    // mid-ranges, the signal's own spread for medians.
+    let (bt, bm, mut spread) = if crowd.0.len() >= 8 && 2 * crowd.0.len() >= mid.0.len() {
+        crowd
+    } else {
+        mid
+    };
+    if bt.len() < 8 {
+        return None;
+    }
+    let g = fit_piecewise(&bt, &bm, None, Model::upto(3), 5)?;
+    let (lo, hi) = bt
+        .iter()
+        .map(|&x| g.eval(x))
+        .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+    spread.sort_by(f64::total_cmp);
+    (hi - lo > 0.5 * spread[spread.len() / 2]).then_some(g)
 }
 
 /// The votes of one window length: the quantised input, the parameters and the per-anchor output.

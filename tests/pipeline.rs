@@ -742,7 +742,8 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
     // Agreement with the station's flags (issue target: >= 0.95 on every pass with >= 50
     // station-signal records, all of which meet it; so does YARL's pass of 40, all signal).
     // Beacon-C pass 2 (47 records) is held near today's level so a regression fails. `None`:
-    // the station flagged nothing (SISL).
+    // the station flagged nothing (SISL); its records lie on smooth tracks, so nearly all
+    // must be found.
     let j = "jason2_20180105.frd";
     let floors = [
         ("7080_STELLA_crd_071220_2128_0.frd", 1, Some(0.95)),
@@ -776,6 +777,12 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
         if let Some(floor) = floor {
             let f1: f64 = row[9].parse().unwrap();
             assert!(f1 >= floor, "{file} pass {pass}: agreement {f1} < {floor}");
+        } else {
+            let (photons, found): (f64, f64) = (row[5].parse().unwrap(), row[7].parse().unwrap());
+            assert!(
+                found >= 0.95 * photons,
+                "{file} pass {pass}: {found} of {photons} found"
+            );
         }
     }
     let labels = d.join("beaconc_20070511.frd.002.labels.csv");
