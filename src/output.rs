@@ -36,6 +36,15 @@ pub fn write_atomically_or<T>(
         std::process::id()
     ));
     let io = |e| Error::io(path, e);
+    // A device or a pipe (`/dev/null`, a FIFO) holds no old file to keep, and a rename over it
+    // would replace the device itself with the file: write to it directly.
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(io)?;
+        return write_plain(file, path, body);
+    }
     let result = (|| {
         let file = std::fs::File::create(&tmp).map_err(io)?;
         let mut w = BufWriter::new(file);
@@ -61,7 +70,16 @@ pub fn write_output<T>(path: &Path, body: impl FnOnce(&mut dyn Write) -> Result<
     if !is_std(path) {
         return write_atomically_or(path, body);
     }
-    let mut w = BufWriter::new(std::io::stdout().lock());
+    write_plain(std::io::stdout().lock(), path, body)
+}
+
+/// `body` on a buffered `w` that has no old file to keep, flushed.
+fn write_plain<T>(
+    w: impl Write,
+    path: &Path,
+    body: impl FnOnce(&mut dyn Write) -> Result<T>,
+) -> Result<T> {
+    let mut w = BufWriter::new(w);
     let value = body(&mut w)?;
     w.flush().map_err(|e| Error::io(path, e))?;
     Ok(value)
@@ -126,5 +144,20 @@ impl Trajectories {
             serde_json::to_writer_pretty(&mut *w, self).map_err(std::io::Error::other)?;
             writeln!(w)
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[cfg(unix)]
+    #[test]
+    fn a_device_is_written_to_not_replaced() {
+        use std::os::unix::fs::FileTypeExt;
+        let null = Path::new("/dev/null");
+        write_atomically(null, |w| w.write_all(b"t,range,target\n")).unwrap();
+        let kind = std::fs::metadata(null).unwrap().file_type();
+        assert!(kind.is_char_device(), "/dev/null is no longer a device");
     }
 }
