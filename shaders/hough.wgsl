@@ -22,12 +22,10 @@ struct Params {
 @group(0) @binding(2) var<storage, read> y: array<i32>;
 @group(0) @binding(3) var<storage, read_write> acc: array<atomic<u32>>;
 
-// Floor division for b > 0 (WGSL's `/` truncates towards zero). Not from `a % b`: on
-// llvmpipe (LLVM 15) on an AVX-512 processor that form kept q where a < 0, and the GPU
-// histograms differed from the CPU's.
+// Floor division for b > 0 (WGSL's `/` truncates towards zero).
 fn floor_div(a: i32, b: i32) -> i32 {
     let q = a / b;
-    return select(q, q - 1, q * b > a);
+    return select(q, q - 1, (a % b != 0) && (a < 0));
 }
 
 @compute @workgroup_size(64)

@@ -29,12 +29,10 @@ var<workgroup> hist: array<atomic<u32>, 4096>;
 var<workgroup> best_s: array<u32, 64>;
 var<workgroup> best_r: array<u32, 64>;
 
-// Floor division for b > 0 (WGSL's `/` truncates towards zero). Not from `a % b`: on
-// llvmpipe (LLVM 15) on an AVX-512 processor that form kept q where a < 0, and the GPU
-// histograms differed from the CPU's.
+// Floor division for b > 0 (WGSL's `/` truncates towards zero).
 fn floor_div(a: i32, b: i32) -> i32 {
     let q = a / b;
-    return select(q, q - 1, q * b > a);
+    return select(q, q - 1, (a % b != 0) && (a < 0));
 }
 
 // The bin a partner votes for, or -1 when out of range.
