@@ -23,6 +23,16 @@ pub fn write_atomically_or<T>(
     path: &Path,
     body: impl FnOnce(&mut dyn Write) -> Result<T>,
 ) -> Result<T> {
+    let io = |e| Error::io(path, e);
+    // A device or a pipe (`/dev/null`, a FIFO) holds no old file to keep, and a rename over it
+    // would replace the device itself with the file: write to it directly.
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(io)?;
+        return write_plain(file, path, body);
+    }
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -35,16 +45,6 @@ pub fn write_atomically_or<T>(
         name.to_string_lossy(),
         std::process::id()
     ));
-    let io = |e| Error::io(path, e);
-    // A device or a pipe (`/dev/null`, a FIFO) holds no old file to keep, and a rename over it
-    // would replace the device itself with the file: write to it directly.
-    if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
-        let file = std::fs::OpenOptions::new()
-            .write(true)
-            .open(path)
-            .map_err(io)?;
-        return write_plain(file, path, body);
-    }
     let result = (|| {
         let file = std::fs::File::create(&tmp).map_err(io)?;
         let mut w = BufWriter::new(file);
