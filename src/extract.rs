@@ -706,8 +706,8 @@ fn claimed(pass: &Pass, found: &[(Vec<usize>, Track)]) -> Vec<bool> {
 }
 
 /// The tail every method shares: seeds (photon sets, time-order indices) grown into fitted
-/// tracks, tested for significance (and, for the chain's seeds, checked against the rigid
-/// search's `nulls`: `Nulls::stands_above`) and merged into `found`. Says whether a track was
+/// tracks, tested for significance (and, for the chain's seeds, against the rigid search's
+/// `nulls`: `Nulls::stands_above`) and merged into `found`. Says whether a track was
 /// added.
 fn adopt(
     pass: &Pass,
@@ -750,8 +750,8 @@ fn adopt(
 
 /// A search's seeds in turn: the chain's, and where the growth refuses it (or there is none),
 /// the best refined rigid curve's, judged by the same search on scrambled pulses
-/// (`track_before_detect::Nulls`): the chain's find must stand above its first null's best,
-/// the rigid curve beat its nulls at `false_alarm`.
+/// (`track_before_detect::Nulls`): the chain's find, counted as a rigid curve, and the rigid
+/// curve must each beat the nulls at `false_alarm`.
 fn adopt_search(
     pass: &Pass,
     seed: Vec<usize>,

@@ -339,7 +339,7 @@ impl<'a> InRange<'a> {
 
 /// What the rigid search reaches on the pass with every pulse's photons shifted by a random
 /// offset, wrapping inside the gate (tracks destroyed, rates kept, as the votes' null model):
-/// the judge of the rigid curve's seed, at `cfg.false_alarm`, and a check on the chain's find
+/// the judge, at `cfg.false_alarm`, of the rigid curve's seed and of the chain's find
 /// (`stands_above`). The nulls are drawn as a judgement needs them and kept for the next.
 ///
 /// One null's best refined scores first, read as an exponential tail, `P(max > x) = k
@@ -426,10 +426,13 @@ impl<'a> Nulls<'a> {
     }
 
     /// Does a found track, counted as a rigid curve is (the photons not taken within `BAND`
-    /// jitters of its fit), stand above the first null's best? The chain's find has passed
-    /// the significance test, whose trials count the distinct polynomials a band can follow,
-    /// not the freedom of a chain that may step aside in every block: a find no better than
-    /// noise's best parabola owes its count to that freedom.
+    /// jitters of its fit), beat the nulls as the rigid curve's seed must (`beaten_by`)? The
+    /// chain's find has passed the significance test, whose trials count the distinct
+    /// polynomials a band can follow, not the freedom of a chain that may step aside in every
+    /// block, nor that of the growth fitted to it: a find no better than noise's best
+    /// parabolas owes its count to that freedom. Beating the first null's best alone is
+    /// chance's even odds: on a noise-only pass of 150 s at 10 Hz a growth 7.1 nats past the
+    /// significance test's 7.0 counted 23 against that best's 21, and 23 against the sixth's.
     pub(crate) fn stands_above(&mut self, fit: &Piecewise) -> bool {
         let h = BAND * self.cfg.jitter;
         let n = self
@@ -437,7 +440,7 @@ impl<'a> Nulls<'a> {
             .within(fit.span())
             .filter(|&i| !self.taken[i] && (self.pass.r[i] - fit.eval(self.pass.t[i])).abs() <= h)
             .count();
-        (n as f64) > self.first().0.first().map_or(0.0, |&b| f64::from(b))
+        self.beaten_by(n as f64)
     }
 }
 
@@ -942,10 +945,10 @@ mod tests {
     }
 
     #[test]
-    fn a_track_must_stand_above_the_first_nulls_best() {
-        // The -30 dB preset's target (seed 4) as the fit through its signal photons stands above
-        // the best the rigid search reaches on scrambled pulses; the same fit a metre aside,
-        // over noise alone, does not.
+    fn a_track_must_beat_the_nulls() {
+        // The -30 dB preset's target (seed 4) as the fit through its signal photons beats what
+        // the rigid search reaches on scrambled pulses; the same fit a metre aside, over noise
+        // alone, does not.
         let sim = faint(4);
         let pass = Pass::new(&sim.photons).unwrap();
         let cfg = Config::default();
@@ -967,6 +970,50 @@ mod tests {
         let mut nulls = Nulls::new(&pass, &cfg, &none);
         assert!(nulls.stands_above(&fit_of(0.0)));
         assert!(!nulls.stands_above(&fit_of(1.0)));
+    }
+
+    #[test]
+    fn a_track_that_beats_the_first_null_alone_is_refused() {
+        // Photons put on a parabola over a noise-only pass, one more each time, until it
+        // counts more within J than the first null's best: as a chance alignment does on one
+        // noise pass in two (one that reached the significance test did on a 150 s pass at
+        // 10 Hz), so the nulls after the first must judge it.
+        let sim = simulate(&Scenario::preset("noise").unwrap());
+        let mut epochs = sim.photons.t.clone();
+        epochs.sort_by(f64::total_cmp);
+        epochs.dedup();
+        let curve = |t: f64| 15.0 + 0.2 * (t - 10.0) - 0.01 * (t - 10.0).powi(2);
+        let cfg = Config::default();
+        for k in 4..epochs.len() {
+            let mut photons = sim.photons.clone();
+            let on: Vec<f64> = (0..k).map(|j| epochs[j * epochs.len() / k]).collect();
+            for &t in &on {
+                photons.push(t, curve(t));
+            }
+            let r: Vec<f64> = on.iter().map(|&t| curve(t)).collect();
+            let fit = Piecewise {
+                segments: vec![crate::fit::Segment {
+                    t_start: on[0],
+                    t_end: on[k - 1],
+                    fit: fit_poly(&on, &r, None, 2, false).unwrap(),
+                }],
+            };
+            let pass = Pass::new(&photons).unwrap();
+            let none = vec![false; pass.len()];
+            let mut nulls = Nulls::new(&pass, &cfg, &none);
+            let n = pass
+                .within(fit.span())
+                .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= BAND * cfg.jitter)
+                .count();
+            if n as f64 > f64::from(nulls.first().0[0]) {
+                assert!(
+                    !nulls.stands_above(&fit),
+                    "{k} photons put on it, {n} within J"
+                );
+                return;
+            }
+        }
+        panic!("no count beat the first null's best");
     }
 
     #[test]
