@@ -431,8 +431,9 @@ impl<'a> Nulls<'a> {
     /// polynomials a band can follow, not the freedom of a chain that may step aside in every
     /// block, nor that of the growth fitted to it: a find no better than noise's best
     /// parabolas owes its count to that freedom. Beating the first null's best alone is
-    /// chance's even odds: on a noise-only pass of 150 s at 10 Hz a growth 7.1 nats past the
-    /// significance test's 7.0 counted 23 against that best's 21, and 23 against the sixth's.
+    /// chance's even odds: on a noise-only pass of 150 s at 10 Hz a growth that passed the
+    /// significance test (7.1 nats, 7.0 needed) counted 23 against that best's 21, and 23
+    /// against the sixth's.
     pub(crate) fn stands_above(&mut self, fit: &Piecewise) -> bool {
         let h = BAND * self.cfg.jitter;
         let n = self
