@@ -435,13 +435,17 @@ impl<'a> Nulls<'a> {
     /// significance test (7.1 nats, 7.0 needed) counted 23 against that best's 21, and 23
     /// against the sixth's.
     pub(crate) fn stands_above(&mut self, fit: &Piecewise) -> bool {
+        let n = self.count(fit);
+        self.beaten_by(n as f64)
+    }
+
+    /// The photons not taken within `BAND` jitters of `fit`, over its span.
+    fn count(&self, fit: &Piecewise) -> usize {
         let h = BAND * self.cfg.jitter;
-        let n = self
-            .pass
+        self.pass
             .within(fit.span())
             .filter(|&i| !self.taken[i] && (self.pass.r[i] - fit.eval(self.pass.t[i])).abs() <= h)
-            .count();
-        self.beaten_by(n as f64)
+            .count()
     }
 }
 
@@ -945,6 +949,17 @@ mod tests {
         assert_follows(&sim, &rigid(&sim), 0.8);
     }
 
+    /// The least-squares parabola through `(t, r)`, one segment over `span`.
+    fn parabola_over((a, b): (f64, f64), t: &[f64], r: &[f64]) -> Piecewise {
+        Piecewise {
+            segments: vec![crate::fit::Segment {
+                t_start: a,
+                t_end: b,
+                fit: fit_poly(t, r, None, 2, false).unwrap(),
+            }],
+        }
+    }
+
     #[test]
     fn a_track_must_beat_the_nulls() {
         // The -30 dB preset's target (seed 4) as the fit through its signal photons beats what
@@ -960,13 +975,7 @@ mod tests {
                 .filter(|&i| sim.truth[pass.idx[i] as usize] != 0)
                 .map(|i| (pass.t[i], pass.r[i] + off))
                 .unzip();
-            Piecewise {
-                segments: vec![crate::fit::Segment {
-                    t_start: a,
-                    t_end: b,
-                    fit: fit_poly(&t, &r, None, 2, false).unwrap(),
-                }],
-            }
+            parabola_over((a, b), &t, &r)
         };
         let mut nulls = Nulls::new(&pass, &cfg, &none);
         assert!(nulls.stands_above(&fit_of(0.0)));
@@ -992,20 +1001,11 @@ mod tests {
                 photons.push(t, curve(t));
             }
             let r: Vec<f64> = on.iter().map(|&t| curve(t)).collect();
-            let fit = Piecewise {
-                segments: vec![crate::fit::Segment {
-                    t_start: on[0],
-                    t_end: on[k - 1],
-                    fit: fit_poly(&on, &r, None, 2, false).unwrap(),
-                }],
-            };
+            let fit = parabola_over((on[0], on[k - 1]), &on, &r);
             let pass = Pass::new(&photons).unwrap();
             let none = vec![false; pass.len()];
             let mut nulls = Nulls::new(&pass, &cfg, &none);
-            let n = pass
-                .within(fit.span())
-                .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= BAND * cfg.jitter)
-                .count();
+            let n = nulls.count(&fit);
             if n as f64 > f64::from(nulls.first().0[0]) {
                 assert!(
                     !nulls.stands_above(&fit),
