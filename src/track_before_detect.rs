@@ -41,6 +41,7 @@ use crate::extract::{Config, Pass};
 use crate::fit::{fit_bic, fit_poly, Fit, Piecewise};
 use crate::photons::Photons;
 use crate::stats::mixture;
+use crate::vote::ROUND;
 
 /// Blocks per pass, `L = D / 32`. Within a block a track is taken for straight: it stays
 /// within one jitter of a line while `|a| < 8 J / L^2`. Measured on the acceptance generator's
@@ -168,9 +169,22 @@ impl Grid {
     }
 
     /// The offset bin on slope `s` of a photon's line, if inside the grid.
-    fn bin(&self, (a, b): (f64, f64), s: usize) -> Option<usize> {
-        let m = (a - s as f64 * b).floor();
-        (m >= 0.0 && m < self.n_m as f64).then_some(m as usize)
+    fn bin(&self, l: (f64, f64), s: usize) -> Option<usize> {
+        Some(self.bin_or_past(l, s) as usize).filter(|&m| m < self.n_m)
+    }
+
+    /// The same bin, or `n_m` (a spare one past the grid) where outside, in float operations
+    /// alone, so that a block's photons take their bins in one vectorised pass before they
+    /// vote (`floor` is a library call on baseline x86-64, and a saturating cast is scalar).
+    #[inline(always)]
+    fn bin_or_past(&self, (a, b): (f64, f64), s: usize) -> u32 {
+        let x = a - s as f64 * b;
+        // The floor: the nearest integer, one less where that lies above.
+        let near = (x + ROUND) - ROUND;
+        let m = near - if near > x { 1.0 } else { 0.0 };
+        let n_m = self.n_m as f64;
+        let m = if m >= 0.0 && m < n_m { m } else { n_m };
+        (m + ROUND).to_bits() as u32
     }
 }
 
@@ -262,21 +276,28 @@ fn block_scores(g: &Grid, pass: &Pass, y: &[f64], taken: &[bool]) -> Vec<Vec<u32
                 .filter(|&i| !taken[i])
                 .map(|i| g.line(pass.t[i], y[i]))
                 .collect();
-            // Slope by slope, so that one row of the histogram stays in cache.
-            let mut h = vec![0u32; g.n_s * g.n_m];
-            for (s, row) in h.chunks_exact_mut(g.n_m).enumerate() {
-                for &l in &lines {
-                    if let Some(m) = g.bin(l, s) {
-                        row[m] += 1;
-                    }
+            // Slope by slope, so that one row of the histogram stays in cache, and each row
+            // summed while it does.
+            let mut row = vec![0u32; g.n_m + 1];
+            let mut bins = vec![0u32; lines.len()];
+            let mut tri = vec![0u32; g.n_s * g.n_m];
+            for (s, out) in tri.chunks_exact_mut(g.n_m).enumerate() {
+                row.fill(0);
+                for (m, &l) in bins.iter_mut().zip(&lines) {
+                    *m = g.bin_or_past(l, s);
                 }
-            }
-            let mut tri = vec![0u32; h.len()];
-            for s in 0..g.n_s {
-                let row = &h[s * g.n_m..(s + 1) * g.n_m];
-                for m in 0..g.n_m {
-                    let at = |j: usize| row.get(j).copied().unwrap_or(0);
-                    tri[s * g.n_m + m] = 2 * row[m] + at(m + 1) + m.checked_sub(1).map_or(0, at);
+                for &m in &bins {
+                    row[m as usize] += 1;
+                }
+                let row = &row[..g.n_m];
+                for (o, &x) in out.iter_mut().zip(row) {
+                    *o = 2 * x;
+                }
+                for (o, &x) in out[1..].iter_mut().zip(row) {
+                    *o += x;
+                }
+                for (o, &x) in out.iter_mut().zip(&row[1..]) {
+                    *o += x;
                 }
             }
             tri
@@ -657,12 +678,8 @@ fn sources(g: &Grid, turn: i64, s: usize) -> impl Iterator<Item = (usize, i64)> 
 /// take one (dynamic programming over the blocks, whole rows at a time).
 fn totals(g: &Grid, score: &[Vec<u32>], turn: i64, out: &mut Vec<Vec<u32>>) {
     let n_m = g.n_m;
-    // The valid `m` of a shift: `m - shift` lies in the grid too.
-    let span = |shift: i64| {
-        let from = shift.clamp(0, n_m as i64) as usize;
-        let to = (n_m as i64 + shift).clamp(0, n_m as i64) as usize;
-        (from, to, (from as i64 - shift) as usize)
-    };
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = crate::vote::avx2();
     out.resize_with(BLOCKS, Vec::new);
     out[0].clone_from(&score[0]);
     for k in 1..BLOCKS {
@@ -670,18 +687,54 @@ fn totals(g: &Grid, score: &[Vec<u32>], turn: i64, out: &mut Vec<Vec<u32>>) {
         let (total, next) = (&done[k - 1], &mut rest[0]);
         next.resize(total.len(), 0);
         next.par_chunks_mut(n_m).enumerate().for_each(|(s, best)| {
-            best.fill(0);
-            for (p, shift) in sources(g, turn, s) {
-                let (from, to, q0) = span(shift);
-                let row = &total[p * n_m + q0..];
-                for (b, &x) in best[from..to].iter_mut().zip(row) {
-                    *b = (*b).max(x);
-                }
+            let own = &score[k][s * n_m..(s + 1) * n_m];
+            #[cfg(target_arch = "x86_64")]
+            if avx2 {
+                // SAFETY: `avx2` is set only where the processor reports AVX2.
+                return unsafe { row_totals_avx2(g, turn, s, total, own, best) };
             }
-            for (b, &o) in best.iter_mut().zip(&score[k][s * n_m..(s + 1) * n_m]) {
-                *b += o;
-            }
+            row_totals(g, turn, s, total, own, best)
         });
+    }
+}
+
+/// The same code compiled for AVX2: the maxima eight lanes wide, with the unsigned maximum
+/// that baseline x86-64 (SSE2) lacks and emulates in five instructions.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn row_totals_avx2(g: &Grid, turn: i64, s: usize, total: &[u32], own: &[u32], best: &mut [u32]) {
+    row_totals(g, turn, s, total, own, best)
+}
+
+/// One slope row `s` of a block's totals, `best`, from the previous block's `total` and the
+/// row's own scores.
+#[inline(always)]
+fn row_totals(g: &Grid, turn: i64, s: usize, total: &[u32], own: &[u32], best: &mut [u32]) {
+    let n_m = g.n_m;
+    let mut first = true;
+    for (p, shift) in sources(g, turn, s) {
+        // The valid `m` of a shift: `m - shift` lies in the grid too.
+        let from = shift.clamp(0, n_m as i64) as usize;
+        let to = (n_m as i64 + shift).clamp(0, n_m as i64) as usize;
+        let row = &total[p * n_m + (from as i64 - shift) as usize..][..to - from];
+        if first {
+            // The first source is copied, not compared against a cleared row: clearing every
+            // row of every block and turn was a tenth of the search.
+            best[..from].fill(0);
+            best[from..to].copy_from_slice(row);
+            best[to..].fill(0);
+            first = false;
+            continue;
+        }
+        for (b, &x) in best[from..to].iter_mut().zip(row) {
+            *b = (*b).max(x);
+        }
+    }
+    if first {
+        best.fill(0);
+    }
+    for (b, &o) in best.iter_mut().zip(own) {
+        *b += o;
     }
 }
 
@@ -1127,6 +1180,63 @@ mod tests {
             pool.install(|| (seed(&sim), rigid(&sim), rigid(&gray)))
         };
         assert_eq!(run(1), run(3));
+    }
+
+    #[test]
+    fn a_photons_bin_is_the_floor_of_its_offset() {
+        let sim = faint(4);
+        let pass = Pass::new(&sim.photons).unwrap();
+        let g = Grid::new(&pass, &Config::default());
+        let n_m = g.n_m as f64;
+        // Integers, halves and their neighbours, the grid's edges, and the photons' own lines.
+        let near = |x: f64| [x.next_down(), x, x.next_up()];
+        let edges = [
+            -1.0,
+            -0.5,
+            -0.0,
+            0.0,
+            0.5,
+            1.0,
+            2.5,
+            3.5,
+            n_m - 0.5,
+            n_m,
+            n_m + 0.5,
+        ];
+        let lines = edges.into_iter().flat_map(near).map(|a| (a, 0.0)).chain(
+            (0..pass.len())
+                .step_by(97)
+                .map(|i| g.line(pass.t[i], pass.y[i])),
+        );
+        for l in lines {
+            for s in [0, 1, g.half_s as usize, g.n_s - 1] {
+                let m = (l.0 - s as f64 * l.1).floor();
+                let want = (m >= 0.0 && m < n_m).then_some(m as usize);
+                assert_eq!(g.bin(l, s), want, "line {l:?}, slope {s}");
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_totals_equal_the_baseline_ones() {
+        if !crate::vote::avx2() {
+            return;
+        }
+        let sim = faint(4);
+        let pass = Pass::new(&sim.photons).unwrap();
+        let g = Grid::new(&pass, &Config::default());
+        let score = block_scores(&g, &pass, &pass.y, &vec![false; pass.len()]);
+        let own = &score[1][..g.n_m];
+        for turn in -MAX_TURN..=MAX_TURN {
+            for s in [0, 1, g.half_s as usize, g.n_s - 2, g.n_s - 1] {
+                let (mut want, mut got) = (vec![7; g.n_m], vec![9; g.n_m]);
+                row_totals(&g, turn, s, &score[0], own, &mut want);
+                // SAFETY: the processor reports AVX2 (checked above).
+                unsafe { row_totals_avx2(&g, turn, s, &score[0], own, &mut got) };
+                assert_eq!(want, got, "turn {turn}, slope {s}");
+            }
+        }
     }
 
     #[test]

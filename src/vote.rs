@@ -254,7 +254,7 @@ pub struct FastAnchor {
 const BIAS: f64 = 1.0 / (1u64 << 20) as f64 - 0.5;
 /// `1.5 * 2^52`: a sum with it holds the nearest integer in its low mantissa bits, two's
 /// complement, for any magnitude below `2^31` (no saturating cast on the hot path).
-const ROUND: f64 = (3u64 << 51) as f64;
+pub(crate) const ROUND: f64 = (3u64 << 51) as f64;
 
 /// Bins the dense path covers in the time the sparse path spends on one partner, without and
 /// with AVX2. On the 60 s kHz scene's windows (0.016 to 0.256 s, `extract --window`): without,
@@ -262,7 +262,8 @@ const ROUND: f64 = (3u64 << 51) as f64;
 /// 8 timed alike, and 1 (sparse at 0.256 s) cost 1.6x there.
 const SPARSE_COST: [usize; 2] = [2, 4];
 
-fn avx2() -> bool {
+/// Whether the processor has AVX2 (x86-64 only).
+pub(crate) fn avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     return std::arch::is_x86_feature_detected!("avx2");
     #[cfg(not(target_arch = "x86_64"))]
