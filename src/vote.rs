@@ -238,7 +238,8 @@ pub struct FastAnchor {
     /// Votes per side, `n_bins` and a spare bin for the dense path's votes out of range; zero
     /// between anchors.
     hist: Vec<u32>,
-    /// `1 / (d * bin_width)` for `d` in `0..=half`.
+    /// `1 / (d * bin_width)` for `d` in `0..=half`, padded to a power of two so that a mask,
+    /// not a bounds check, keeps the hot loop's index inside.
     inv: Vec<f64>,
     /// Triangle sums per side, padded by `max_curv + 1` bins at each end so that every offset
     /// reads inside; zero between anchors.
@@ -286,8 +287,8 @@ impl FastAnchor {
         FastAnchor {
             // The reference path (not `exact`) uses the first `2 * n_bins` as its own layout.
             hist: vec![0; 2 * (p.n_bins as usize + 1)],
-            inv: (0..=p.half)
-                .map(|d| 1.0 / (d.max(1) as f64 * p.bin_width as f64))
+            inv: (0..(p.half + 1).next_power_of_two())
+                .map(|d| 1.0 / (d.clamp(1, p.half) as f64 * p.bin_width as f64))
                 .collect(),
             tri: [vec![0; len], vec![0; len]],
             touched: [Vec::new(), Vec::new()],
@@ -361,15 +362,19 @@ impl FastAnchor {
         let r = input.part[a];
         let (half, centre) = (p.half as i32, (nb / 2) as i32);
         let (tq, yq, inv) = (&input.tq[..], &input.yq[..], &self.inv[..]);
-        // The side fixes the sign of dt (before: negative), so it folds into constants.
+        let mask = inv.len() - 1;
+        // The side fixes the sign of dt (before: negative), so it folds into constants. Zipped
+        // slices and the masked table leave the loop without bounds checks (docs/performance.md
+        // has what that saved).
         for (side, sign, lo, hi) in [(0, -1, r[0], r[1]), (1, 1, r[2], r[3])] {
             let h = &mut self.hist[side * (nb + 1)..][..nb + 1];
             let touched = &mut self.touched[side];
             let scale = half * sign;
-            for j in lo as usize..hi as usize {
-                let d = ((tq[j] - ti) * sign) as usize;
-                let n = (yq[j] - yi) * scale;
-                let k = ((n as f64 * inv[d] + BIAS) + ROUND).to_bits() as i32 + centre;
+            let (lo, hi) = (lo as usize, hi as usize);
+            for (&tj, &yj) in tq[lo..hi].iter().zip(&yq[lo..hi]) {
+                let d = ((tj - ti) * sign) as usize;
+                let n = (yj - yi) * scale;
+                let k = ((n as f64 * inv[d & mask] + BIAS) + ROUND).to_bits() as i32 + centre;
                 if SPARSE {
                     if (k as u32) < nb as u32 {
                         if h[k as usize] == 0 {
@@ -428,7 +433,10 @@ impl FastAnchor {
         let nb = p.n_bins as usize;
         let pad = p.max_curv as usize + 1;
         let [t0, t1] = &self.tri;
-        let bound = t0.iter().max().unwrap_or(&0) + t1.iter().max().unwrap_or(&0);
+        // By value: the maximum over references keeps a pointer and compiles to a branchy
+        // scalar loop; over values it is `vpmaxud`.
+        let largest = |t: &[u32]| t.iter().fold(0, |m, &x| m.max(x));
+        let bound = largest(t0) + largest(t1);
         let mut best = (0u32, 0u32);
         for o in 0..=2 * p.max_curv {
             if best.0 == bound {
@@ -440,11 +448,34 @@ impl FastAnchor {
             let sum = |k: usize| before[k] + after[k];
             let top = (0..nb).map(sum).max().unwrap_or(0);
             if top > best.0 {
-                let k = (0..nb).position(|k| sum(k) == top).unwrap_or(0);
-                best = (top, o * p.n_bins + k as u32);
+                best = (
+                    top,
+                    o * p.n_bins + Self::first_equal(before, after, top) as u32,
+                );
             }
         }
         best
+    }
+
+    /// The first `k` with `before[k] + after[k] == top` (0 if none): eight bins at a time, the
+    /// chunk tested whole so that the test vectorises, then the bin inside it.
+    #[inline(always)]
+    fn first_equal(before: &[u32], after: &[u32], top: u32) -> usize {
+        const LANES: usize = 8;
+        let hit = |k: usize| before[k] + after[k] == top;
+        // Plain loops: an iterator's `find` is not inlined into the AVX2 build.
+        let mut start = 0;
+        while start + LANES <= before.len()
+            && !(start..start + LANES).fold(false, |any, k| any | hit(k))
+        {
+            start += LANES;
+        }
+        for k in start..before.len() {
+            if hit(k) {
+                return k;
+            }
+        }
+        0
     }
 
     /// The same scan where only the bins next to a touched one can score; they are visited in
