@@ -103,23 +103,40 @@ impl VoteInput {
 }
 
 /// For each anchor, the index ranges of photons with `-half <= dt <= -min_dt` and
-/// `min_dt <= dt <= half`, by binary search on the sorted times.
+/// `min_dt <= dt <= half`. Each bound is the first photon at or past a time, searched forward
+/// from where the previous anchor's was (from the start where an anchor goes back in time), so
+/// anchors in time order, as `extract` gives them, cost a step or two each instead of four
+/// binary searches over the whole pass.
 pub fn partner_ranges(tq: &[i32], anchor: &[u32], half: u32, min_dt: u32) -> Vec<[u32; 4]> {
     let (half, min_dt) = (half as i64, min_dt.max(1) as i64);
-    let lower = |v: i64| tq.partition_point(|&x| (x as i64) < v) as u32;
-    let upper = |v: i64| tq.partition_point(|&x| (x as i64) <= v) as u32;
+    // Times are integers, so "past t + d" is "at or past t + d + 1".
+    let offsets = [-half, 1 - min_dt, min_dt, half + 1];
+    let (mut at, mut last) = ([0usize; 4], i64::MIN);
     anchor
         .iter()
         .map(|&a| {
             let t = tq[a as usize] as i64;
-            [
-                lower(t - half),
-                upper(t - min_dt),
-                lower(t + min_dt),
-                upper(t + half),
-            ]
+            for (p, d) in at.iter_mut().zip(offsets) {
+                let from = if t < last { 0 } else { *p };
+                *p = first_at_or_past(tq, from, t + d);
+            }
+            last = t;
+            at.map(|p| p as u32)
         })
         .collect()
+}
+
+/// The first index from `from` on whose time is at least `v`, where every time before `from` is
+/// below it: steps that double, then a binary search inside the last one, so the cost grows
+/// with the log of the distance moved.
+fn first_at_or_past(tq: &[i32], from: usize, v: i64) -> usize {
+    let below = |x: &i32| (*x as i64) < v;
+    let (mut lo, mut step) = (from, 1);
+    while lo + step <= tq.len() && below(&tq[lo + step - 1]) {
+        lo += step;
+        step *= 2;
+    }
+    lo + tq[lo..(lo + step).min(tq.len())].partition_point(below)
 }
 
 /// Floor division for a positive divisor (WGSL's `/` truncates; the shader mirrors this).
@@ -618,6 +635,35 @@ mod tests {
                     }
                 }
                 fast.avx2 = avx2();
+            }
+        }
+    }
+
+    #[test]
+    fn partner_ranges_bound_exactly_the_photons_in_the_window_in_any_anchor_order() {
+        let (half, min_dt) = (40, 9);
+        // Repeated times are photons of one pulse.
+        let mut tq: Vec<i32> = (0..300).map(|i| (i * i * 7 + i) % 997 / 2).collect();
+        tq.sort_unstable();
+        let n = tq.len() as u32;
+        let orders: [Vec<u32>; 4] = [
+            (0..n).collect(),
+            (0..n).step_by(7).collect(),
+            (0..n).rev().collect(),
+            (0..n).map(|i| (i * 131) % n).collect(),
+        ];
+        for anchor in &orders {
+            let part = partner_ranges(&tq, anchor, half, min_dt);
+            for (&a, r) in anchor.iter().zip(&part) {
+                let t = tq[a as usize];
+                let count = |f: &dyn Fn(i32) -> bool| tq.iter().filter(|&&x| f(x)).count() as u32;
+                let want = [
+                    count(&|x| x < t - half as i32),
+                    count(&|x| x <= t - min_dt as i32),
+                    count(&|x| x < t + min_dt as i32),
+                    count(&|x| x <= t + half as i32),
+                ];
+                assert_eq!(*r, want, "anchor {a} at {t}");
             }
         }
     }
