@@ -53,7 +53,17 @@ impl Poly {
         let slope = 1.0 / self.stretch(self.u(t));
         let x = (t - self.t0) / self.scale;
         let n = self.c.len();
-        let phi: Vec<f64> = (0..n).map(|i| x.powi(i as i32)).collect();
+        // On the stack where it fits: this runs for every photon near a growing track.
+        let (mut stack, mut heap) = ([0.0; 8], Vec::new());
+        let phi: &mut [f64] = if n <= stack.len() {
+            &mut stack[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap
+        };
+        for (i, p) in phi.iter_mut().enumerate() {
+            *p = x.powi(i as i32);
+        }
         let mut v = 0.0;
         for i in 0..n {
             for j in 0..n {
