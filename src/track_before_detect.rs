@@ -85,9 +85,12 @@ const NULLS: usize = 16;
 /// Rigid curves refined on the photons, the pass's and the null's alike.
 const REFINED: usize = 2 * NULL_TAIL;
 
-/// Reweighted rounds of a refinement, the photons it sees (within `REACH` kernel widths of the
-/// grid's parabola) and its counting band, in kernel widths.
-const REFINE_ROUNDS: usize = 5;
+/// A refinement's reweighted rounds, by their kernel widths in jitters: wide first, so that a
+/// curve the grid put a few jitters off the track over part of the pass is drawn onto it
+/// there, then narrowing onto the counting band. The photons each round sees lie within
+/// `REACH` kernel widths of the curve as the last round left it; `BAND` is the counting band,
+/// in jitters.
+const REFINE_WIDTHS: [f64; 9] = [8.0, 6.0, 4.0, 3.0, 2.0, 1.5, 1.0, 1.0, 1.0];
 const REACH: f64 = 4.0;
 const BAND: f64 = 1.0;
 
@@ -590,31 +593,30 @@ fn distinct<T>(mut items: Vec<(u32, T)>, key: impl Fn(&T) -> [i64; 3]) -> Vec<(u
 }
 
 /// A rigid curve carried onto its photons: the parabola `y(t)` that locally maximises the
-/// photons' Gaussian kernel sum at width `h` (reweighted least squares with the kernel's
-/// weights, each round raising the sum), scored by the photons within `h` of it. The grid's
-/// score sees a photon through offset bins of `2 h` summed over three, and a parabola
-/// through cell centres; this one sees it where it lies.
+/// photons' Gaussian kernel sum (reweighted least squares with the kernel's weights, the
+/// kernel narrowing from round to round down to the jitter `h`), scored by the photons within
+/// `BAND h` of it. The grid's score sees a photon through offset bins of `2 h` summed over
+/// three, and a parabola through cell centres; this one sees it where it lies.
 fn refine(g: &Grid, pass: &Pass, photons: &InRange, h: f64, p: &Parabola) -> Option<(u32, Fit)> {
     let y = photons.y;
-    let (t, yy): (Vec<f64>, Vec<f64>) = photons
-        .near(g, p, REACH * h)
-        .into_iter()
-        .filter(|&i| (y[i] - p.range(g, pass.t[i])).abs() <= REACH * h)
-        .map(|i| (pass.t[i], y[i]))
-        .unzip();
-    let kernel = |e: f64| (-0.5 * (e / h).powi(2)).exp();
-    let mut w: Vec<f64> = (0..t.len())
-        .map(|k| kernel(yy[k] - p.range(g, t[k])))
-        .collect();
-    let mut fit = None;
-    for _ in 0..REFINE_ROUNDS {
+    let mut curve = *p;
+    let mut last = None;
+    for width in REFINE_WIDTHS.map(|w| w * h) {
+        let kernel = |e: f64| (-0.5 * (e / width).powi(2)).exp();
+        let (t, yy): (Vec<f64>, Vec<f64>) = photons
+            .near(g, &curve, REACH * width)
+            .into_iter()
+            .filter(|&i| (y[i] - curve.range(g, pass.t[i])).abs() <= REACH * width)
+            .map(|i| (pass.t[i], y[i]))
+            .unzip();
+        let w: Vec<f64> = (0..t.len())
+            .map(|k| kernel(yy[k] - curve.range(g, t[k])))
+            .collect();
         let f = fit_poly(&t, &yy, Some(&w), 2, false)?;
-        for (k, w) in w.iter_mut().enumerate() {
-            *w = kernel(yy[k] - f.poly.eval(t[k]));
-        }
-        fit = Some(f);
+        curve = Parabola::of(g, &f)?;
+        last = Some((t, yy, f));
     }
-    let fit = fit?;
+    let (t, yy, fit) = last?;
     let count = (0..t.len())
         .filter(|&k| (yy[k] - fit.poly.eval(t[k])).abs() <= BAND * h)
         .count();
@@ -874,6 +876,14 @@ impl Parabola {
         })
     }
 
+    /// A fitted quadratic in grid coordinates (exact: sampled at every block's centre).
+    fn of(g: &Grid, f: &Fit) -> Option<Parabola> {
+        let points: Vec<(f64, f64)> = (0..BLOCKS)
+            .map(|k| (k as f64 + 0.5, (f.poly.eval(g.centre(k)) - g.y_lo) / g.dy))
+            .collect();
+        Parabola::through(&points)
+    }
+
     fn at(&self, x: f64) -> f64 {
         let u = x - Self::MID;
         self.a + u * (self.b + u * self.c)
@@ -1090,8 +1100,9 @@ mod tests {
     #[test]
     fn a_rigid_curve_is_carried_onto_its_photons() {
         // The parabola through the -30 dB target's signal photons in grid coordinates, put one
-        // jitter (half an offset bin) aside: its band of one jitter then holds about half the
-        // signal, and the refined curve lies on the target again.
+        // jitter (half an offset bin) aside, or bent five jitters off at the pass's ends with
+        // its middle on the track: its band of one jitter then holds about half the signal,
+        // and the refined curve lies on the target again.
         let sim = faint(4);
         let pass = Pass::new(&sim.photons).unwrap();
         let cfg = Config::default();
@@ -1104,31 +1115,46 @@ mod tests {
             .map(|&i| ((pass.t[i] - g.t0) / g.block, (pass.y[i] - g.y_lo) / g.dy))
             .collect();
         let truth = Parabola::through(&points).unwrap();
-        let aside = Parabola {
-            a: truth.a + 0.5,
-            ..truth
-        };
         let none = vec![false; pass.len()];
         let in_band = |f: &dyn Fn(f64) -> f64| {
             (0..pass.len())
                 .filter(|&i| (pass.y[i] - f(pass.t[i])).abs() <= cfg.jitter)
                 .count() as u32
         };
-        let [(count, fit)] = &refined(&g, &pass, (&pass.y, &none), cfg.jitter, &[aside])[..] else {
-            panic!("no refined curve");
+        let half = (BLOCKS / 2) as f64;
+        let shifted = Parabola {
+            a: truth.a + 0.5,
+            ..truth
         };
-        for k in 0..BLOCKS {
-            let t = g.centre(k);
-            let off = fit.poly.eval(t) - truth.range(&g, t);
-            assert!(off.abs() < 0.2 * cfg.jitter, "block {k}: {off} m off");
+        let bent = Parabola {
+            c: truth.c + 2.5 / (half * half),
+            ..truth
+        };
+        // Measured (offsets in `cfg.jitter`, 1 cm; the scene's is 5 mm, 160 signal photons):
+        // shifted 276 against 174, within 0.09 of the signal's least-squares curve; bent 274
+        // against 165, within 0.39 (that curve is not the kernel's best). Before the kernel
+        // narrowed from round to round and the photons were gathered again each round, the
+        // bent curve stayed 3.6 off at the first block.
+        for (what, aside, near) in [("shifted", shifted, 0.2), ("bent", bent, 0.5)] {
+            let [(count, fit)] = &refined(&g, &pass, (&pass.y, &none), cfg.jitter, &[aside])[..]
+            else {
+                panic!("{what}: no refined curve");
+            };
+            for k in 0..BLOCKS {
+                let t = g.centre(k);
+                let off = fit.poly.eval(t) - truth.range(&g, t);
+                assert!(
+                    off.abs() < near * cfg.jitter,
+                    "{what}, block {k}: {off} m off"
+                );
+            }
+            assert_eq!(*count, in_band(&|t| fit.poly.eval(t)));
+            let before = in_band(&|t| aside.range(&g, t));
+            assert!(
+                *count >= before + signal.len() as u32 / 2,
+                "{what}: {count} against {before}"
+            );
         }
-        assert_eq!(*count, in_band(&|t| fit.poly.eval(t)));
-        // Measured: 278 against 174 (160 signal photons, 5 mm jitter).
-        let before = in_band(&|t| aside.range(&g, t));
-        assert!(
-            *count >= before + signal.len() as u32 / 2,
-            "{count} against {before}"
-        );
     }
 
     #[test]
