@@ -553,10 +553,9 @@ fn along(pass: &Pass, cfg: &Config, taken: &[bool], curve: &Fit) -> Vec<usize> {
     smooth(pass, cfg, on, taken)
 }
 
-/// The rigid curves refined (`refine`, kernel width `h`) on the photons of ranges `y` not
-/// `taken`, counted once each (where they pass the first,
-/// middle and last blocks, to two offset bins: curves from different ends often settle on
-/// one), best first.
+/// The rigid curves refined (`refine`, its kernel narrowing to width `h`) on the photons of
+/// ranges `y` not `taken`, counted once each (where they pass the first, middle and last
+/// blocks, to two offset bins: curves from different ends often settle on one), best first.
 fn refined(
     g: &Grid,
     pass: &Pass,
