@@ -1,16 +1,16 @@
-//! VBSPC for one pass, end to end: time order -> gate track -> windows -> votes -> core points ->
-//! seeds -> grown and fitted tracks -> labels. `docs/algorithm.md` states every step and default.
+//! VBSPC for one pass, end to end: time order and gate track (`pass`) -> windows -> votes ->
+//! core points -> seeds -> grown and fitted tracks -> polished fits and labels (`polish`). `docs/algorithm.md` states every step and default.
 
 use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 
 use crate::error::{Error, Result};
-use crate::fit::{
-    fit_bic, fit_piecewise, in_range_model, Model, Piecewise, Segment, STRONG_EVIDENCE,
-};
+use crate::fit::{fit_bic, fit_piecewise, Model, Piecewise, Segment};
+use crate::pass::Pass;
 use crate::photons::Photons;
-use crate::stats::{band, chauvenet, f1_cut, ln_poisson_tail, mixture};
+use crate::polish::{labels, polish};
+use crate::stats::{band, ln_poisson_tail, mixture};
 use crate::track_before_detect::{self, Nulls, Rigid, Search};
 use crate::vote::{
     partner_ranges, VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS, MAX_CURV,
@@ -85,247 +85,6 @@ pub struct Extraction {
     pub notes: Vec<String>,
     /// Photon pairs voted over all windows tried (null copies included): the work done.
     pub pairs: u64,
-}
-
-/// One pass in time order with everything derived from it; read-only once built. Every method
-/// (VBSPC here, the baselines in `oc` and `hough`) starts from it.
-pub(crate) struct Pass {
-    /// Input index of each time-ordered photon.
-    pub idx: Vec<u32>,
-    pub t: Vec<f64>,
-    pub r: Vec<f64>,
-    /// Range with the gate's motion removed: what the votes see.
-    pub y: Vec<f64>,
-    /// Pulse number (distinct epoch) of each photon.
-    pub pulse: Vec<u32>,
-    pub period: f64,
-    /// Noise photons per pulse per metre of gate.
-    pub rho: f64,
-    pub y_lo: f64,
-    pub y_hi: f64,
-    /// Ranges of a space object from its station (all beyond `ORBITAL_RANGE`): the squared
-    /// model (see `fit`) then describes its tracks.
-    pub orbital: bool,
-}
-
-impl Pass {
-    pub(crate) fn new(photons: &Photons) -> Result<Pass> {
-        let n = photons.len();
-        let mut idx: Vec<u32> = (0..n as u32).collect();
-        idx.sort_by(|&a, &b| {
-            let (a, b) = (a as usize, b as usize);
-            photons.t[a]
-                .total_cmp(&photons.t[b])
-                .then(photons.range[a].total_cmp(&photons.range[b]))
-        });
-        let t: Vec<f64> = idx.iter().map(|&i| photons.t[i as usize]).collect();
-        let r: Vec<f64> = idx.iter().map(|&i| photons.range[i as usize]).collect();
-        let mut pulse = Vec::with_capacity(n);
-        let mut epochs: Vec<f64> = Vec::new();
-        for &x in &t {
-            if epochs.last() != Some(&x) {
-                epochs.push(x);
-            }
-            pulse.push(epochs.len() as u32 - 1);
-        }
-        let period = pulse_period(&epochs);
-        let y = detrend(&t, &r);
-        let (y_lo, y_hi) = y
-            .iter()
-            .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
-        let orbital = r.iter().all(|&x| x >= ORBITAL_RANGE);
-        let mut pass = Pass {
-            orbital,
-            idx,
-            t,
-            r,
-            y,
-            pulse,
-            period,
-            rho: 0.0,
-            y_lo,
-            y_hi,
-        };
-        pass.rho = pass.noise_density(n);
-        Ok(pass)
-    }
-
-    pub fn len(&self) -> usize {
-        self.t.len()
-    }
-
-    /// The photons (time order) with epochs in `[a, b]`.
-    pub fn within(&self, (a, b): (f64, f64)) -> std::ops::Range<usize> {
-        self.t.partition_point(|&x| x < a)..self.t.partition_point(|&x| x <= b)
-    }
-
-    pub fn duration(&self) -> f64 {
-        self.t[self.len() - 1] - self.t[0]
-    }
-
-    /// The first search window: the fixed one, or `min_pulses` pulse periods; never longer
-    /// than the pass (nor shorter than a period).
-    pub fn first_window(&self, cfg: &Config) -> f64 {
-        cfg.window
-            .unwrap_or(cfg.min_pulses * self.period)
-            .min(self.duration().max(self.period))
-    }
-
-    /// The polynomials a track's growth may fit, degrees up to `max` by the smallest BIC: the
-    /// squared model too where the pass is orbital.
-    pub fn model(&self, max: usize) -> Model {
-        Model {
-            squared: self.orbital,
-            ..Model::upto(max)
-        }
-    }
-
-    /// Pulses fired over `[a, b]`, counting those that saw no photon.
-    pub fn pulses_in(&self, a: f64, b: f64) -> f64 {
-        (b - a) / self.period + 1.0
-    }
-
-    /// Photons per pulse per metre over the central 99 % of the gate (a lone far photon must
-    /// not dilute it), counting the `free` photons no found track claims, never below one in
-    /// the pass (fewer cannot be measured). Before any track is found the signal photons are
-    /// counted too: at the SNRs of the simulated scenes they are a few per cent, which makes
-    /// the first search's thresholds slightly conservative; in a station's well-gated data
-    /// they are most photons, so the density is measured again once the tracks are known.
-    fn noise_density(&self, free: usize) -> f64 {
-        let mut y = self.y.clone();
-        if y.len() < 2 {
-            return 0.0;
-        }
-        y.sort_by(f64::total_cmp);
-        let q = |f: f64| y[((y.len() - 1) as f64 * f) as usize];
-        let width = (q(0.995) - q(0.005)).max(1e-6);
-        let inside = (free as f64 * 0.99).max(1.0);
-        inside / (self.pulses_in(self.t[0], self.t[self.len() - 1]) * width)
-    }
-}
-
-/// The nearest a space object's range can be (m): no orbit lies below about 100 km. A smaller
-/// range is measured from somewhere else (a gate's start, a simulation's origin), where the
-/// squared model means nothing.
-const ORBITAL_RANGE: f64 = 1e5;
-
-/// The firing period: the typical spacing of consecutive epochs that are one period apart.
-fn pulse_period(epochs: &[f64]) -> f64 {
-    // Epochs are distinct and sorted, so every spacing is positive.
-    let mut d: Vec<f64> = epochs.windows(2).map(|w| w[1] - w[0]).collect();
-    if d.is_empty() {
-        return 1.0;
-    }
-    d.sort_by(f64::total_cmp);
-    let near: Vec<f64> = d.iter().copied().filter(|&x| x < 1.5 * d[0]).collect();
-    near[near.len() / 2]
-}
-
-/// Range with the range gate's motion removed, from the envelope of all photons; the range
-/// itself for a fixed gate. Stations centre the gate on a prediction, so uniform noise moves
-/// with it; the mid-range of each short block of photons tracks the gate's centre (its error
-/// falls as 1/n, not 1/sqrt(n)). A block must be short against the track's motion, which is
-/// unknown at first, so the detrend is repeated on its own residual until the residual stands
-/// still: a fast pass (kilometres per second) needs two or three rounds, a fixed gate none.
-///
-/// Blocks end at 16 photons or 1/32 of the pass. Where most photons are too sparse for 16 in
-/// that time (a station's well-gated data, or the records it kept as signal, tens over
-/// minutes), many blocks are too short to be kept and the track goes unfollowed where they
-/// are; blocks of 4 photons however long are tried too, and kept where they leave the
-/// photons, in time order, at least twice as close to each other.
-fn detrend(t: &[f64], r: &[f64]) -> Vec<f64> {
-    const BLOCK: usize = 16;
-    let n = t.len();
-    let max_len = (t[n - 1] - t[0]) / 32.0;
-    let timed = detrend_by(t, r, BLOCK, max_len);
-    let runs = t
-        .windows(BLOCK)
-        .filter(|w| w[BLOCK - 1] - w[0] <= max_len)
-        .count();
-    if 2 * runs >= n {
-        return timed;
-    }
-    let long = detrend_by(t, r, BLOCK / 4, f64::INFINITY);
-    if 2.0 * median_step(&long) < median_step(&timed) {
-        long
-    } else {
-        timed
-    }
-}
-
-/// `detrend` with blocks of up to `block` photons within `max_len` seconds.
-fn detrend_by(t: &[f64], r: &[f64], block: usize, max_len: f64) -> Vec<f64> {
-    let mut y = r.to_vec();
-    for _ in 0..4 {
-        let Some(g) = gate_track(t, &y, block, max_len) else {
-            break;
-        };
-        for (y, &t) in y.iter_mut().zip(t) {
-            *y -= g.eval(t);
-        }
-    }
-    y
-}
-
-/// The median distance between photons next in time order: small where the residual is a
-/// track, a third of the gate where it is noise.
-fn median_step(y: &[f64]) -> f64 {
-    let mut d: Vec<f64> = y.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
-    d.sort_by(f64::total_cmp);
-    d.get(d.len() / 2).copied().unwrap_or(0.0)
-}
-
-/// One round of `detrend`: the gate's motion in `y`, or `None` when it moves less than half
-/// the spread of the block centres (detrending it would only add that noise to the signal).
-/// A block's centre is its mid-range. Where blocks crowd (interquartile range under a quarter
-/// of the extent, where uniform noise gives a half, over at least half a full block), signal
-/// dominates, as in the sparse, well-gated data of many stations: then the gate is offset from
-/// the signal by the prediction's error, and the medians of the crowded blocks alone follow
-/// the signal instead.
-fn gate_track(t: &[f64], y: &[f64], block: usize, max_len: f64) -> Option<Piecewise> {
-    let n = t.len();
-    let (mut mid, mut crowd) = ((vec![], vec![], vec![]), (vec![], vec![], vec![]));
-    let mut i = 0;
-    while i < n {
-        let mut j = i + 1;
-        while j < n && (j - i < block || t[j] == t[j - 1]) && t[j] - t[i] <= max_len {
-            j += 1;
-        }
-        if j - i >= block / 4 {
-            let mut v = y[i..j].to_vec();
-            v.sort_by(f64::total_cmp);
-            let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
-            let (lo, hi) = (v[0], v[v.len() - 1]);
-            let tm = 0.5 * (t[i] + t[j - 1]);
-            let iqr = q(0.75) - q(0.25);
-            mid.0.push(tm);
-            mid.1.push(0.5 * (lo + hi));
-            mid.2.push(hi - lo);
-            if j - i >= block / 2 && iqr < 0.25 * (hi - lo) {
-                crowd.0.push(tm);
-                crowd.1.push(q(0.5));
-                crowd.2.push(iqr);
-            }
-        }
-        i = j;
-    }
-    // The motion must exceed the spread the block centres see: the gate's width for
-    // mid-ranges, the signal's own spread for medians.
-    let (bt, bm, mut spread) = if crowd.0.len() >= 8 && 2 * crowd.0.len() >= mid.0.len() {
-        crowd
-    } else {
-        mid
-    };
-    if bt.len() < 8 {
-        return None;
-    }
-    let g = fit_piecewise(&bt, &bm, None, Model::upto(3), 5)?;
-    let (lo, hi) = bt
-        .iter()
-        .map(|&x| g.eval(x))
-        .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-    spread.sort_by(f64::total_cmp);
-    (hi - lo > 0.5 * spread[spread.len() / 2]).then_some(g)
 }
 
 /// The votes of one window length: the quantised input, the parameters and the per-anchor output.
@@ -971,177 +730,6 @@ fn conclude(
     (labels, found.into_iter().map(|(_, t)| t).collect())
 }
 
-/// The trajectory written out: each track refitted from the photons near it, weighted by their
-/// posterior probability of being signal (the mixture of the track's spread and the noise
-/// density, as in the growth), so the noise photons its band must admit pull the fit less, and
-/// each term of its degree (and, in an orbital pass, the squared model) needing strong evidence,
-/// then written back in range polynomials. A track's members become the photons of its last
-/// refit up to the expected-F1 cut: the labels then belong to the written trajectory, whose
-/// fit is better than the growth's where noise is dense (-30 dB).
-///
-/// The refit runs once for each largest degree, every one started from the growth's fit, and
-/// the mixture's own likelihood picks among them (a higher degree on strong evidence): the
-/// weighted least squares counts the noise photons near a fit as support for its terms, while
-/// under the mixture they count as noise wherever the curve passes.
-fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Config) {
-    for (members, track) in found.iter_mut() {
-        let tries: Vec<Polished> = (cfg.max_degree.min(1)..=cfg.max_degree)
-            .filter_map(|d| polish_at(pass, track, pass.model(d), 2 * (cfg.max_degree + 2)))
-            .collect();
-        match most_likely(pass, track.fit.span(), &tries) {
-            Some(best) => {
-                let (t, r, w) = &best.fitted;
-                track.fit = in_range_model(&best.fit, (t, r, w), cfg.max_degree);
-                *members = best.members.clone();
-            }
-            // Too few photons near it to refit: the growth's fit, written in range.
-            None => {
-                let t: Vec<f64> = members.iter().map(|&i| pass.t[i]).collect();
-                let r: Vec<f64> = members.iter().map(|&i| pass.r[i]).collect();
-                let w = vec![1.0; t.len()];
-                track.fit = in_range_model(&track.fit, (&t, &r, &w), cfg.max_degree);
-            }
-        }
-    }
-}
-
-/// One refit of a track's trajectory by [`polish`].
-struct Polished {
-    fit: Piecewise,
-    members: Vec<usize>,
-    /// The photons of the last refit `(t, r, w)`.
-    fitted: (Vec<f64>, Vec<f64>, Vec<f64>),
-    /// The last refit's mixture: signal photons per pulse and spread.
-    p: f64,
-    sigma: f64,
-}
-
-/// Posterior-weighted refits of a track, at most: the EM converges slowly where noise is dense
-/// and the growth's fit starts off the track at a pass's end (at -30 dB 10 to 50 rounds, the
-/// fit moving a quarter millimetre a round for tens of rounds: three stopped a centimetre off).
-const POLISH_ROUNDS: usize = 100;
-
-/// Posterior-weighted refits of `track` under `model` (its degrees on strong evidence),
-/// segments of at least `min_n` photons, until no fitted range moves by a hundredth of the
-/// spread; `None` where the first finds too few photons.
-fn polish_at(pass: &Pass, track: &Track, model: Model, min_n: usize) -> Option<Polished> {
-    let model = Model {
-        free: 0,
-        evidence: STRONG_EVIDENCE,
-        ..model
-    };
-    let span = track.fit.span();
-    let pulses = pass.pulses_in(span.0, span.1);
-    // Every photon within six spreads over the span: a signal photon the labels missed still
-    // counts, with its weight. They are looked for among those within twice that of the fit
-    // they were last picked by, picked again once the fit has moved by six spreads.
-    let band = 6.0 * track.sigma;
-    let pick = |fit: &Piecewise| -> Vec<usize> {
-        pass.within(span)
-            .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= 2.0 * band)
-            .collect()
-    };
-    let (mut pool, mut picked_by) = (pick(&track.fit), track.fit.clone());
-    let mut out: Option<Polished> = None;
-    for _ in 0..POLISH_ROUNDS {
-        let fit = out.as_ref().map_or(&track.fit, |o| &o.fit);
-        if pool
-            .iter()
-            .any(|&i| (fit.eval(pass.t[i]) - picked_by.eval(pass.t[i])).abs() > band)
-        {
-            (pool, picked_by) = (pick(fit), fit.clone());
-        }
-        let near: Vec<usize> = pool
-            .iter()
-            .copied()
-            .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= band)
-            .collect();
-        let t: Vec<f64> = near.iter().map(|&i| pass.t[i]).collect();
-        let r: Vec<f64> = near.iter().map(|&i| pass.r[i]).collect();
-        let res: Vec<f64> = (0..t.len()).map(|k| r[k] - fit.eval(t[k])).collect();
-        let m = mixture(&res, None, pulses, pass.rho, track.sigma, true);
-        let Some(next) = fit_piecewise(&t, &r, Some(&m.w), model, min_n) else {
-            break;
-        };
-        let moved = (0..t.len())
-            .map(|k| (next.eval(t[k]) - fit.eval(t[k])).abs())
-            .fold(0.0, f64::max);
-        let cut = f1_cut(&m.w);
-        let members = near
-            .iter()
-            .zip(&m.w)
-            .filter(|(_, &w)| w >= cut)
-            .map(|(&i, _)| i)
-            .collect();
-        let converged = moved < 1e-2 * m.sigma;
-        out = Some(Polished {
-            fit: next,
-            members,
-            fitted: (t, r, m.w),
-            p: m.p,
-            sigma: m.sigma,
-        });
-        if converged {
-            break;
-        }
-    }
-    out
-}
-
-/// The refit with the smallest BIC of the mixture, a higher degree only on strong evidence.
-/// Every refit is scored on the same photons, those over the track's `span` within six spreads
-/// of any of them, each of its photons with density `p N(e; 0, sigma) + rho`.
-fn most_likely<'a>(pass: &Pass, span: (f64, f64), tries: &'a [Polished]) -> Option<&'a Polished> {
-    let shared: Vec<usize> = pass
-        .within(span)
-        .filter(|&i| {
-            tries
-                .iter()
-                .any(|c| (pass.r[i] - c.fit.eval(pass.t[i])).abs() <= 6.0 * c.sigma)
-        })
-        .collect();
-    let norm = (2.0 * std::f64::consts::PI).sqrt();
-    let bic = |c: &Polished| {
-        let ll: f64 = shared
-            .iter()
-            .map(|&i| {
-                let e = (pass.r[i] - c.fit.eval(pass.t[i])) / c.sigma;
-                (c.p * (-0.5 * e * e).exp() / (norm * c.sigma) + pass.rho).ln()
-            })
-            .sum();
-        let k: usize = c.fit.segments.iter().map(|s| s.fit.poly.c.len()).sum();
-        -2.0 * ll + k as f64 * (shared.len().max(1) as f64).ln()
-    };
-    let mut best: Option<(&Polished, f64)> = None;
-    for c in tries {
-        let score = bic(c);
-        if best.is_none_or(|(_, s)| score < s - STRONG_EVIDENCE) {
-            best = Some((c, score));
-        }
-    }
-    best.map(|(c, _)| c)
-}
-
-/// Labels in input order: a track's photons within Chauvenet's limit for its count (beyond it
-/// less than half a signal photon is expected; in station data the clutter next to a track lies
-/// there: Beacon-C's first pass 0.962 -> 0.984, no simulated scene changed by more than 0.005);
-/// a photon of two tracks goes to the one it fits best, in units of that track's spread.
-fn labels(pass: &Pass, found: &[(Vec<usize>, Track)], n: usize) -> Vec<u32> {
-    let mut labels = vec![0u32; n];
-    let mut best = vec![f64::INFINITY; pass.len()];
-    for (k, (members, track)) in found.iter().enumerate() {
-        let zmax = chauvenet(members.len());
-        for &i in members {
-            let z = (pass.r[i] - track.fit.eval(pass.t[i])).abs() / track.sigma;
-            if z < best[i] && z <= zmax {
-                best[i] = z;
-                labels[pass.idx[i] as usize] = k as u32 + 1;
-            }
-        }
-    }
-    labels
-}
-
 /// The pass, or `None` when it has too few photons for any track (everything is noise). A
 /// non-finite value is an error whatever the size.
 fn prepare(photons: &Photons, cfg: &Config) -> Result<Option<Pass>> {
@@ -1345,13 +933,13 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::fit::{fit_poly, Segment};
     use crate::sim::{simulate, Scenario};
 
     /// The fit through `(t, r)` pairs of degree 2, as one segment over `[a, b]`.
-    fn curve(points: impl Iterator<Item = (f64, f64)>, (a, b): (f64, f64)) -> Piecewise {
+    pub(crate) fn curve(points: impl Iterator<Item = (f64, f64)>, (a, b): (f64, f64)) -> Piecewise {
         let (t, r): (Vec<f64>, Vec<f64>) = points.unzip();
         Piecewise {
             segments: vec![Segment {
@@ -1484,42 +1072,5 @@ mod tests {
         let found = extract(&photons, &cfg, &crate::vote::CpuVote).unwrap();
         assert_eq!(found.tracks.len(), 1);
         assert!(found.labels.iter().all(|&l| l == 1), "{:?}", found.labels);
-    }
-
-    #[test]
-    fn the_polish_refits_until_its_fit_settles() {
-        // The -30 dB preset's target (5 mm jitter, 100 noise photons a pulse), the polish
-        // started from the fit to its signal photons moved by a ramp, 1.5 cm at the pass's
-        // start and none at its end: it must come back onto the target. Measured: 1.2 mm at
-        // most from the signal photons' own fit; three rounds, as before 2026-12-14, 2.9 mm.
-        let sim = simulate(&Scenario {
-            seed: 4,
-            ..Scenario::preset("m30db").unwrap()
-        });
-        let pass = Pass::new(&sim.photons).unwrap();
-        let signal: Vec<usize> = (0..pass.len())
-            .filter(|&i| sim.truth[pass.idx[i] as usize] != 0)
-            .collect();
-        let (a, b) = (pass.t[0], pass.t[pass.len() - 1]);
-        let fit_of = |ramp: f64| {
-            let points = signal
-                .iter()
-                .map(|&i| (pass.t[i], pass.r[i] + ramp * (b - pass.t[i]) / (b - a)));
-            curve(points, (a, b))
-        };
-        let truth = fit_of(0.0);
-        let track = Track {
-            fit: fit_of(0.015),
-            photons: signal.len(),
-            sigma: 0.005,
-            rate: 0.1,
-            band: 0.01,
-        };
-        let polished = polish_at(&pass, &track, pass.model(2), 10).unwrap();
-        let off = signal
-            .iter()
-            .map(|&i| (polished.fit.eval(pass.t[i]) - truth.eval(pass.t[i])).abs())
-            .fold(0.0, f64::max);
-        assert!(off < 0.002, "{off} m off the signal photons' own fit");
     }
 }

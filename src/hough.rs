@@ -3,7 +3,7 @@
 //! strongest cell, if more than chance, gives a trajectory, and the photons near it seed the same
 //! growth and fit as VBSPC (`extract::extract_seeded`). Its photons are then taken out and the
 //! accumulator rebuilt for the next target. `u = (t - t_mid) / t_half` runs over `[-1, 1]` on
-//! the pass and `y` is the gate-detrended range of `extract::Pass`.
+//! the pass and `y` is the gate-detrended range of `pass::Pass`.
 //!
 //! One integer semantics, two backends (`CpuHough`, `GpuHough` on `shaders/hough.wgsl`), so
 //! their accumulators are identical: `U = round(1024 u)`, `Y = round((y - y_lo) / q)`; cell
@@ -19,8 +19,9 @@ use bytemuck::{Pod, Zeroable};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::extract::{extract_seeded, Config, Extraction, Pass};
+use crate::extract::{extract_seeded, Config, Extraction};
 use crate::gpu::Gpu;
+use crate::pass::Pass;
 use crate::photons::Photons;
 use crate::stats::ln_poisson_tail;
 use crate::vote::floor_div;

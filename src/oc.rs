@@ -11,8 +11,9 @@
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::extract::{extract_seeded, Config, Extraction, Pass};
+use crate::extract::{extract_seeded, Config, Extraction};
 use crate::output::Trajectories;
+use crate::pass::Pass;
 use crate::photons::Photons;
 use crate::stats::ln_poisson_tail;
 use crate::table;

@@ -37,8 +37,9 @@ use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
 use crate::error::Result;
-use crate::extract::{Config, Pass};
+use crate::extract::Config;
 use crate::fit::{fit_bic, fit_poly, Fit, Piecewise};
+use crate::pass::Pass;
 use crate::photons::Photons;
 use crate::stats::mixture;
 use crate::vote::ROUND;
