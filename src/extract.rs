@@ -906,7 +906,14 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         }
         settle(&pass, &mut found, w, cfg);
         timings.push(("contest+settle", clock.elapsed().as_secs_f64()));
-        while more && found.len() < cfg.max_targets {
+        // A round goes on only where it changed what the next search sees (the photons the
+        // tracks claim): a track that the settling drops again would otherwise be found
+        // again, round after round (the acceptance generator's -20 dB scene at ps = 0.02,
+        // seed 6, searched for minutes under a trial degree rule). At most `max_targets`.
+        for _ in 0..cfg.max_targets {
+            if !more || found.len() >= cfg.max_targets {
+                break;
+            }
             let clock = Instant::now();
             let taken = claimed(&pass, &found);
             more = match track_before_detect::search(&pass, cfg, &taken) {
@@ -917,6 +924,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             };
             if more {
                 settle(&pass, &mut found, w, cfg);
+                more = claimed(&pass, &found) != taken;
             }
             timings.push(("track-before-detect", clock.elapsed().as_secs_f64()));
         }
