@@ -10,7 +10,7 @@ use crate::fit::{fit_bic, fit_piecewise, Model, Piecewise, Segment};
 use crate::pass::Pass;
 use crate::photons::Photons;
 use crate::polish::{labels, polish};
-use crate::stats::{band, ln_poisson_tail, mixture};
+use crate::stats::{band, chauvenet, ln_poisson_tail, mixture};
 use crate::track_before_detect::{self, Nulls, Rigid, Search};
 use crate::vote::{
     partner_ranges, VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS, MAX_CURV,
@@ -251,7 +251,13 @@ fn seeds(pass: &Pass, votes: &Votes, threshold: u32, w: f64, cfg: &Config) -> Ve
 /// changes. The spread stays at the configured jitter while growing; once the track stands
 /// still it is fitted freely, and the band follows from it.
 fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>, Track)> {
-    let mut members: Vec<usize> = seed.to_vec();
+    // A short stretch of track cannot tell a cubic from noise: allow one more degree for each
+    // fourfold growth of the span beyond the window.
+    let model_of = |members: &[usize]| {
+        let span = pass.t[members[members.len() - 1]] - pass.t[members[0]];
+        pass.model((2 + (span / (4.0 * w)).max(1.0).log(4.0) as usize).min(cfg.max_degree))
+    };
+    let mut members = trimmed(pass, seed, model_of(seed), cfg.jitter);
     let mut sigma = cfg.jitter;
     let mut rate: f64 = 1.0;
     let mut free_steps = 0;
@@ -259,10 +265,7 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
     for _ in 0..100 {
         let (a, b) = (pass.t[members[0]], pass.t[members[members.len() - 1]]);
         let free = free_steps > 0;
-        // A short stretch of track cannot tell a cubic from noise: allow one more degree for
-        // each fourfold growth of the span beyond the window.
-        let max_deg = (2 + ((b - a) / (4.0 * w)).max(1.0).log(4.0) as usize).min(cfg.max_degree);
-        let fit = track_fit(pass, &members, pass.model(max_deg))?;
+        let fit = track_fit(pass, &members, model_of(&members))?;
         // Reach past the ends far enough to bridge the gaps between signal photons (six mean
         // gaps: one gap in 400 is longer), but never further than half the span supports.
         // A longer reach bridges more gaps but lets extrapolations pick up noise tracks.
@@ -371,6 +374,48 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
     }
     None
 }
+
+/// A seed without its gross outliers: the photons whose residual to the fit lies beyond
+/// Chauvenet's limit for the seed's count, in units of the residuals' robust spread (1.4826
+/// times their median absolute value, which the outliers cannot inflate; never below the
+/// growth's spread `sigma`), left out, and the fit made again on the rest; until the photons
+/// within the limit stay the same (the seed's own photons that a first, bent fit put beyond it
+/// come back as the fit straightens), at most `TRIM_ROUNDS` times. A seed's cores join by their
+/// voted velocities, so a noise core whose velocity fits can join a track's seed metres off it,
+/// and the first fit, unweighted, would bend away from every signal photon (a cubic at -20 dB:
+/// a seed of 69 photons, six of them 1 to 4 m off, grew into nothing).
+fn trimmed(pass: &Pass, seed: &[usize], model: Model, sigma: f64) -> Vec<usize> {
+    let mut kept = seed.to_vec();
+    for _ in 0..TRIM_ROUNDS {
+        let Some(fit) = track_fit(pass, &kept, model) else {
+            break;
+        };
+        let res: Vec<f64> = seed
+            .iter()
+            .map(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs())
+            .collect();
+        let mut sorted = res.clone();
+        sorted.sort_by(f64::total_cmp);
+        let limit = chauvenet(seed.len()) * (1.4826 * sorted[sorted.len() / 2]).max(sigma);
+        let next: Vec<usize> = seed
+            .iter()
+            .zip(&res)
+            .filter(|(_, &e)| e <= limit)
+            .map(|(&i, _)| i)
+            .collect();
+        if next == kept || next.len() < model.max + 2 {
+            break;
+        }
+        kept = next;
+    }
+    kept
+}
+
+/// Refits of a seed's trim, at most: each takes the photons within the limit of the last. On
+/// the acceptance generator's -20 dB cubic and two and three targets (measured while the
+/// degree rule of `grow` was being settled), 184 of 209 seeds settled within two, a few took
+/// all ten.
+const TRIM_ROUNDS: usize = 10;
 
 /// The trajectory through a track's photons: piecewise, degree by BIC, in absolute range.
 fn track_fit(pass: &Pass, members: &[usize], model: Model) -> Option<Piecewise> {
@@ -1054,6 +1099,46 @@ pub(crate) mod tests {
         prune(&pass, &mut found, &cfg);
         assert_eq!(found.len(), 1);
         assert_eq!(found[0].1.fit.eval(a), start);
+    }
+
+    #[test]
+    fn a_seed_loses_its_gross_outliers_and_nothing_else() {
+        // Forty photons on a parabola (1 cm jitter, one every 0.25 s) and six noise
+        // photons 1 to 4 m off it, all in one seed, as the votes linked a -20 dB cubic's: the
+        // six go, the forty stay. With the six, the first fit passes fewer than half of the
+        // forty within 6 cm, where the growth looks for photons.
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let mut photons = Photons::default();
+        let track = |t: f64| 14.0 - 0.3 * t + 0.012 * t * t;
+        let far = [4.1, -3.3, 1.1, 1.06, -1.0, 1.2];
+        for k in 0..46 {
+            let t = 0.25 * k as f64;
+            let off = if k % 8 == 3 { far[k / 8] } else { 0.0 };
+            photons.push(t, track(t) + off + rng.gen_range(-0.017..0.017));
+        }
+        let pass = Pass::new(&photons).unwrap();
+        let seed: Vec<usize> = (0..pass.len()).collect();
+        let kept = trimmed(&pass, &seed, pass.model(2), 0.01);
+        let on_track: Vec<usize> = seed
+            .iter()
+            .copied()
+            .filter(|&i| (pass.r[i] - track(pass.t[i])).abs() < 0.1)
+            .collect();
+        assert_eq!(on_track.len(), 40);
+        let untrimmed = track_fit(&pass, &seed, pass.model(2)).unwrap();
+        let near = |fit: &Piecewise| {
+            on_track
+                .iter()
+                .filter(|&&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= 0.06)
+                .count()
+        };
+        assert!(
+            near(&untrimmed) < 20,
+            "{} near the untrimmed fit",
+            near(&untrimmed)
+        );
+        assert_eq!(kept, on_track);
+        assert_eq!(near(&track_fit(&pass, &kept, pass.model(2)).unwrap()), 40);
     }
 
     #[test]
