@@ -6,7 +6,7 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 
 use crate::error::{Error, Result};
-use crate::fit::{fit_bic, fit_piecewise, Model, Piecewise, Segment};
+use crate::fit::{fit_bic, fit_piecewise, Model, Piecewise, Segment, STRONG_EVIDENCE};
 use crate::pass::Pass;
 use crate::photons::Photons;
 use crate::polish::{labels, polish};
@@ -252,10 +252,24 @@ fn seeds(pass: &Pass, votes: &Votes, threshold: u32, w: f64, cfg: &Config) -> Ve
 /// still it is fitted freely, and the band follows from it.
 fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>, Track)> {
     // A short stretch of track cannot tell a cubic from noise: allow one more degree for each
-    // fourfold growth of the span beyond the window.
+    // fourfold growth of the span beyond the window, and, once the span is past four windows,
+    // the higher ones on strong evidence where the photons are enough for a segment of the
+    // highest (fewer, it fits exactly). Within four windows the track is what the votes saw,
+    // and a seed of the whole pass (the track-before-detect search's, `w` the pass) is a
+    // parabola's.
     let model_of = |members: &[usize]| {
         let span = pass.t[members[members.len() - 1]] - pass.t[members[0]];
-        pass.model((2 + (span / (4.0 * w)).max(1.0).log(4.0) as usize).min(cfg.max_degree))
+        let free = (2 + (span / (4.0 * w)).max(1.0).log(4.0) as usize).min(cfg.max_degree);
+        let max = if span > 4.0 * w && members.len() >= 2 * (cfg.max_degree + 2) {
+            cfg.max_degree
+        } else {
+            free
+        };
+        Model {
+            free,
+            evidence: STRONG_EVIDENCE,
+            ..pass.model(max)
+        }
     };
     let mut members = trimmed(pass, seed, model_of(seed), cfg.jitter);
     let mut sigma = cfg.jitter;

@@ -43,7 +43,11 @@ fn f1_of(preset: &str, seed: Option<u64>, backend: &dyn VoteBackend) -> (f64, us
     if let Some(s) = seed {
         sc.seed = s;
     }
-    let sim = simulate(&sc);
+    f1_on(&sc, backend)
+}
+
+fn f1_on(sc: &Scenario, backend: &dyn VoteBackend) -> (f64, usize) {
+    let sim = simulate(sc);
     let ex = extract(&sim.photons, &Config::default(), backend).unwrap();
     (classify(&sim.truth, &ex.labels).f1, ex.tracks.len())
 }
@@ -64,6 +68,22 @@ fn each_scenario_class_is_found() {
         assert!(
             f1 >= min_f1,
             "{preset}: F1 {f1:.3} < {min_f1} ({n} targets)"
+        );
+    }
+    // The cubic at -20 dB, its noise three times denser: the first half of the pass turns at
+    // up to 0.07 m/s^2, which a quadratic grown over it cannot follow. Seeds 3 and 5 found
+    // half of the track (F1 0.62 and 0.70) until the growth took a cubic term on strong
+    // evidence; now 0.93 and 0.94.
+    for seed in [3, 5] {
+        let sc = Scenario {
+            seed,
+            snr_db: Some(-20.0),
+            ..Scenario::preset("cubic").unwrap()
+        };
+        let (f1, n) = f1_on(&sc, &CpuVote);
+        assert!(
+            f1 >= 0.9,
+            "cubic at -20 dB, seed {seed}: F1 {f1:.3} ({n} targets)"
         );
     }
     // -30 dB, found by the track-before-detect search (the window search finds nothing): F1
