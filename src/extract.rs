@@ -137,6 +137,20 @@ fn quantise(pass: &Pass, w: f64, cfg: &Config) -> Result<(Vec<i32>, Vec<i32>, Vo
     Ok((tq, yq, params, q_r))
 }
 
+/// The partners of one anchor, from its `partner_ranges`: the pairs its vote costs.
+fn partners(p: &[u32; 4]) -> u64 {
+    (p[1] - p[0]) as u64 + (p[3] - p[2]) as u64
+}
+
+/// The photon pairs the pass's own votes (its null copies left out) would cost at window `w`,
+/// counted as the vote takes them.
+fn window_pairs(pass: &Pass, w: f64, cfg: &Config) -> Result<u64> {
+    let (tq, _, params, _) = quantise(pass, w, cfg)?;
+    let all: Vec<u32> = (0..tq.len() as u32).collect();
+    let part = partner_ranges(&tq, &all, params.half, params.min_dt);
+    Ok(part.iter().map(partners).sum())
+}
+
 /// The votes of the pass and of its scrambled copies (the null model), in one backend call so
 /// a GPU sees one upload per window: every pulse's photons shifted by a random offset, wrapping
 /// inside the gate, destroys tracks and keeps the rates and the gate's shape. The core
@@ -169,11 +183,7 @@ fn vote(pass: &Pass, w: f64, cfg: &Config, backend: &dyn VoteBackend) -> Result<
             input.part.push(part[a].map(|v| v + offset));
         }
     }
-    let pairs = input
-        .part
-        .iter()
-        .map(|p| (p[1] - p[0]) as u64 + (p[3] - p[2]) as u64)
-        .sum();
+    let pairs = input.part.iter().map(partners).sum();
     let mut out = backend.vote(&params, &input)?;
     let mut null = out.score.split_off(n);
     out.rank.truncate(n);
@@ -897,10 +907,10 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             break;
         }
         let next = (2.0 * w).min(duration);
-        let pairs = pass.len() as f64 * pass.len() as f64 * next / duration;
+        let pairs = window_pairs(&pass, next, cfg)? as f64;
         if pairs > cfg.max_pairs {
             notes.push(format!(
-                "stopped doubling the search window at T = {w:.3} s: T = {next:.3} s would vote about {pairs:.1e} photon pairs (budget {:.1e}, --max-pairs)",
+                "stopped doubling the search window at T = {w:.3} s: T = {next:.3} s would vote {pairs:.1e} photon pairs (budget {:.1e}, --max-pairs)",
                 cfg.max_pairs
             ));
             break;
@@ -1032,6 +1042,30 @@ pub(crate) mod tests {
         (0..pass.len())
             .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= 2.0 * cfg.jitter)
             .collect()
+    }
+
+    #[test]
+    fn the_window_stops_doubling_where_its_exact_pair_count_passes_the_budget() {
+        // Noise alone doubles the window until the budget stops it: a budget of exactly the
+        // second window's pairs lets that window vote, one pair less stops before it.
+        let sim = simulate(&Scenario::preset("noise").unwrap());
+        let cfg = Config::default();
+        let pass = prepare(&sim.photons, &cfg).unwrap().unwrap();
+        let first = pass.first_window(&cfg);
+        let second = window_pairs(&pass, 2.0 * first, &cfg).unwrap() as f64;
+        let stop = |max_pairs: f64| {
+            let cfg = Config {
+                max_pairs,
+                ..cfg.clone()
+            };
+            let out = extract(&sim.photons, &cfg, &crate::vote::CpuVote).unwrap();
+            out.notes
+                .into_iter()
+                .find(|n| n.starts_with("stopped doubling"))
+        };
+        let at = |w: f64| format!("stopped doubling the search window at T = {w:.3} s:");
+        assert!(stop(second - 1.0).unwrap().starts_with(&at(first)));
+        assert!(stop(second).unwrap().starts_with(&at(2.0 * first)));
     }
 
     #[test]
