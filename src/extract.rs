@@ -441,6 +441,9 @@ fn trimmed(pass: &Pass, seed: &[usize], model: Model, sigma: f64) -> Vec<usize> 
 /// all ten.
 const TRIM_ROUNDS: usize = 10;
 
+/// Rounds of refinement and pruning, at most: a track regrown after a cut can jump again.
+const SETTLE_ROUNDS: usize = 3;
+
 /// The trajectory through a track's photons: piecewise, degree by BIC, in absolute range.
 fn track_fit(pass: &Pass, members: &[usize], model: Model) -> Option<Piecewise> {
     let t: Vec<f64> = members.iter().map(|&i| pass.t[i]).collect();
@@ -708,14 +711,19 @@ fn contest(
 }
 
 /// Refinement until no track changes (a safety cap: each round only ever gains photons), then
-/// what the stronger tracks or chance explain pruned, and the pieces left merged.
+/// what the stronger tracks or chance explain pruned, and the pieces left merged. A track cut
+/// back to its good segments is refined again: grown from them, it can follow the target
+/// where the cut segment had jumped onto noise.
 fn settle(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cfg: &Config) {
-    for _ in 0..4 {
-        if !refine(pass, found, w, cfg) {
-            break;
+    for _ in 0..SETTLE_ROUNDS {
+        for _ in 0..4 {
+            if !refine(pass, found, w, cfg) {
+                break;
+            }
         }
-    }
-    if prune(pass, found, cfg) {
+        if !prune(pass, found, cfg) {
+            return;
+        }
         merge_fragments(pass, found, w, cfg);
     }
 }
