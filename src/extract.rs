@@ -457,13 +457,13 @@ fn track_fit(pass: &Pass, members: &[usize], model: Model) -> Option<Piecewise> 
 /// the number of distinct polynomials of the track's degree that the gate holds at that
 /// resolution and the number of places in the pass a track of its length could stand (the
 /// look-elsewhere effect).
-fn significant(pass: &Pass, track: &Track, stronger: &[&Track], cfg: &Config) -> bool {
-    let (a, b) = track.fit.span();
+fn significant(pass: &Pass, fit: &Piecewise, stronger: &[&Track], cfg: &Config) -> bool {
+    let (a, b) = fit.span();
     // A short track could have stood anywhere in the pass: as many trials again as spans of
     // its length fit in the pass.
     let (first, last) = (pass.t[0], pass.t[pass.len() - 1]);
     let placements = (pass.pulses_in(first, last) / pass.pulses_in(a, b)).max(1.0);
-    surprise(pass, &track.fit, stronger, cfg) > placements.ln() - cfg.false_alarm.ln()
+    surprise(pass, fit, stronger, cfg) > placements.ln() - cfg.false_alarm.ln()
 }
 
 /// How far beyond chance a fit's band holds its photons (those of no `stronger` track's
@@ -560,8 +560,14 @@ fn adopt(
         let Some((members, track)) = grow(pass, &seed, w, cfg) else {
             continue;
         };
+        // Judged without the end segments chance explains: a piecewise fit that jumped onto
+        // noise past the target's end would otherwise count their trials against it. They
+        // stay until the pruning, after refinement: a segment that chance explains can still
+        // lie near the target and lead its regrowth there.
+        let ends = without_chance_ends(pass, &track.fit, &[], cfg);
+        let judged = ends.as_ref().unwrap_or(&track.fit);
         let shared = members.iter().filter(|&&i| claimed[i]).count();
-        if shared * 2 >= members.len() || !significant(pass, &track, &[], cfg) {
+        if shared * 2 >= members.len() || !significant(pass, judged, &[], cfg) {
             continue;
         }
         if let Some(nulls) = nulls.as_deref_mut() {
@@ -732,12 +738,10 @@ fn settle(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cfg: &Confi
 /// - where most of its photons lie on a stronger's fit it is that target found twice (after
 ///   refinement both can follow it) and goes; crossing tracks share only the photons near
 ///   the crossing and stay;
-/// - it goes where it is no longer significant without the photons of the stronger tracks'
-///   bands (a chance alignment adopted before the target it crosses was found);
-/// - an end segment that chance explains is cut (a piecewise fit can jump onto noise past a
-///   segment boundary): its band, beside the stronger tracks, holds no more photons than
-///   noise puts about some polynomial of its degree in the gate with probability
-///   `false_alarm` (no trials for its place in time: the rest of the track placed it).
+/// - its end segments that chance explains beside the stronger tracks are cut
+///   (`without_chance_ends`: a piecewise fit can jump onto noise past a segment boundary);
+/// - it goes where what is left is no longer significant without the photons of the stronger
+///   tracks' bands (a chance alignment adopted before the target it crosses was found).
 ///
 /// Says whether a track was cut.
 fn prune(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) -> bool {
@@ -756,24 +760,16 @@ fn prune(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) -> boo
                 .count();
             2 * on > members.len()
         });
-        if twice || !significant(pass, &found[k].1, &stronger, cfg) {
+        if twice {
             continue;
         }
-        let mut segments = found[k].1.fit.segments.clone();
-        let chance = |s: &Segment| {
-            let alone = Piecewise {
-                segments: vec![s.clone()],
-            };
-            surprise(pass, &alone, &stronger, cfg) <= -cfg.false_alarm.ln()
-        };
-        while segments.len() > 1 && chance(&segments[segments.len() - 1]) {
-            segments.pop();
+        // Judged without its chance ends, as a new track is.
+        let ends = without_chance_ends(pass, &found[k].1.fit, &stronger, cfg);
+        let judged = ends.as_ref().unwrap_or(&found[k].1.fit);
+        if !significant(pass, judged, &stronger, cfg) {
+            continue;
         }
-        while segments.len() > 1 && chance(&segments[0]) {
-            segments.remove(0);
-        }
-        if segments.len() < found[k].1.fit.segments.len() {
-            let fit = Piecewise { segments };
+        if let Some(fit) = ends {
             let (a, b) = fit.span();
             let (members, track) = &mut found[k];
             members.retain(|&i| (a..=b).contains(&pass.t[i]));
@@ -789,6 +785,32 @@ fn prune(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) -> boo
         keep.binary_search(&(k - 1)).is_ok()
     });
     cut
+}
+
+/// A piecewise fit without the end segments that chance explains, if it has any: each one's
+/// band, beside the `stronger` tracks, holds no more photons than noise puts about some
+/// polynomial of its degree in the gate with probability `false_alarm` (no trials for its
+/// place in time: the rest of the track placed it).
+fn without_chance_ends(
+    pass: &Pass,
+    fit: &Piecewise,
+    stronger: &[&Track],
+    cfg: &Config,
+) -> Option<Piecewise> {
+    let mut segments = fit.segments.clone();
+    let chance = |s: &Segment| {
+        let alone = Piecewise {
+            segments: vec![s.clone()],
+        };
+        surprise(pass, &alone, stronger, cfg) <= -cfg.false_alarm.ln()
+    };
+    while segments.len() > 1 && chance(&segments[segments.len() - 1]) {
+        segments.pop();
+    }
+    while segments.len() > 1 && chance(&segments[0]) {
+        segments.remove(0);
+    }
+    (segments.len() < fit.segments.len()).then_some(Piecewise { segments })
 }
 
 /// Every method's last step: the polished trajectories, then the labels from their photons
@@ -1096,7 +1118,7 @@ pub(crate) mod tests {
         fit.segments
             .extend(curve(signal(mid, b + 1.0, 1.0), (mid, b)).segments);
         let jumped = track(fit);
-        assert!(significant(pass, &jumped, &[], &cfg));
+        assert!(significant(pass, &jumped.fit, &[], &cfg));
         let mut found = vec![(on(pass, &jumped.fit, &cfg), jumped)];
         assert!(prune(pass, &mut found, &cfg));
         assert_eq!(found.len(), 1);
@@ -1144,8 +1166,8 @@ pub(crate) mod tests {
         let pass = Pass::new(&sim.photons).unwrap();
         let start = target.eval(a);
         let (target, across) = (track(target), track(across));
-        assert!(significant(&pass, &across, &[], &cfg));
-        assert!(!significant(&pass, &across, &[&target], &cfg));
+        assert!(significant(&pass, &across.fit, &[], &cfg));
+        assert!(!significant(&pass, &across.fit, &[&target], &cfg));
         let mut found = vec![
             (on(&pass, &across.fit, &cfg), across),
             (on(&pass, &target.fit, &cfg), target),

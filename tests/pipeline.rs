@@ -86,6 +86,24 @@ fn each_scenario_class_is_found() {
             "cubic at -20 dB, seed {seed}: F1 {f1:.3} ({n} targets)"
         );
     }
+    // The same cubic at -25 dB, beyond the windows' votes and turning faster than the
+    // track-before-detect grid follows (docs/algorithm.md sections 9 and 10). With the window
+    // of 5.12 s, which the pair budget refused while it estimated the pairs (seed 2: F1 0.23),
+    // each seed failed for one reason more: 19, a track cut back to its good segments was not
+    // regrown (0.75); 1 and 22, a track was judged with its end segments on noise and refused
+    // (0.34 and 0). Now 0.85, 0.83, 0.84 and 0.86.
+    for seed in [2, 19, 1, 22] {
+        let sc = Scenario {
+            seed,
+            snr_db: Some(-25.0),
+            ..Scenario::preset("cubic").unwrap()
+        };
+        let (f1, n) = f1_on(&sc, &CpuVote);
+        assert!(
+            f1 >= 0.8,
+            "cubic at -25 dB, seed {seed}: F1 {f1:.3} ({n} targets)"
+        );
+    }
     // -30 dB, found by the track-before-detect search (the window search finds nothing): F1
     // 0.730 on the preset's seed 3 and 0.714 on seed 4, the oracle's best band about 0.75.
     // Seed 3's best-scoring chain leaves the target for the pass's last 3 s; it went unfound (F1
