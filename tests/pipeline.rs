@@ -74,34 +74,31 @@ fn each_scenario_class_is_found() {
     // up to 0.07 m/s^2, which a quadratic grown over it cannot follow. Seeds 3 and 5 found
     // half of the track (F1 0.62 and 0.70) until the growth took a cubic term on strong
     // evidence; now 0.93 and 0.94.
-    for seed in [3, 5] {
+    // At -25 dB it is beyond the windows' votes and turns faster than the track-before-detect
+    // grid follows (docs/algorithm.md sections 9 and 10). With the window of 5.12 s, which the
+    // pair budget refused while it estimated the pairs (seed 2: F1 0.23), each seed failed for
+    // one reason more: 19, a track cut back to its good segments was not regrown (0.75); 1
+    // and 22, a track was judged with its end segments on noise and refused (0.34 and 0). Now
+    // 0.85, 0.83, 0.84 and 0.86.
+    let cubic = [
+        (-20.0, 3),
+        (-20.0, 5),
+        (-25.0, 2),
+        (-25.0, 19),
+        (-25.0, 1),
+        (-25.0, 22),
+    ];
+    for (snr_db, seed) in cubic {
         let sc = Scenario {
             seed,
-            snr_db: Some(-20.0),
+            snr_db: Some(snr_db),
             ..Scenario::preset("cubic").unwrap()
         };
         let (f1, n) = f1_on(&sc, &CpuVote);
+        let min_f1 = if snr_db > -25.0 { 0.9 } else { 0.8 };
         assert!(
-            f1 >= 0.9,
-            "cubic at -20 dB, seed {seed}: F1 {f1:.3} ({n} targets)"
-        );
-    }
-    // The same cubic at -25 dB, beyond the windows' votes and turning faster than the
-    // track-before-detect grid follows (docs/algorithm.md sections 9 and 10). With the window
-    // of 5.12 s, which the pair budget refused while it estimated the pairs (seed 2: F1 0.23),
-    // each seed failed for one reason more: 19, a track cut back to its good segments was not
-    // regrown (0.75); 1 and 22, a track was judged with its end segments on noise and refused
-    // (0.34 and 0). Now 0.85, 0.83, 0.84 and 0.86.
-    for seed in [2, 19, 1, 22] {
-        let sc = Scenario {
-            seed,
-            snr_db: Some(-25.0),
-            ..Scenario::preset("cubic").unwrap()
-        };
-        let (f1, n) = f1_on(&sc, &CpuVote);
-        assert!(
-            f1 >= 0.8,
-            "cubic at -25 dB, seed {seed}: F1 {f1:.3} ({n} targets)"
+            f1 >= min_f1,
+            "cubic at {snr_db} dB, seed {seed}: F1 {f1:.3} ({n} targets)"
         );
     }
     // -30 dB, found by the track-before-detect search (the window search finds nothing): F1
