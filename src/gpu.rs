@@ -52,11 +52,24 @@ pub struct Pending {
     index: wgpu::SubmissionIndex,
 }
 
-/// Every adapter wgpu can see, for `vbspc devices`.
+/// The backends wgpu may open: its first tier (Vulkan, Metal, DX12), or those `WGPU_BACKEND`
+/// names. Its GL backend is left out unless named: on Mesa's software GL (llvmpipe, present
+/// wherever Mesa's GL is and no Vulkan driver), a 3 200-photon pass took 63 s to extract, where
+/// the CPU backend takes 0.4 s (the same labels), so `--backend auto` takes the CPU there.
+fn backends() -> wgpu::Backends {
+    wgpu::Backends::PRIMARY.with_env()
+}
+
+/// The wgpu instance over `backends()`.
+fn instance() -> wgpu::Instance {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    desc.backends = backends();
+    wgpu::Instance::new(desc)
+}
+
+/// Every adapter wgpu may open, for `vbspc devices`.
 pub fn adapters() -> Vec<wgpu::AdapterInfo> {
-    let instance =
-        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-    pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()))
+    pollster::block_on(instance().enumerate_adapters(backends()))
         .iter()
         .map(|a| a.get_info())
         .collect()
@@ -65,14 +78,13 @@ pub fn adapters() -> Vec<wgpu::AdapterInfo> {
 impl Gpu {
     /// Opens the adapter whose name contains `name` (or WGPU_ADAPTER_NAME), else the default.
     pub fn new(name: Option<&str>) -> Result<Gpu> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance = instance();
         let wanted = name
             .map(str::to_string)
             .or_else(|| std::env::var("WGPU_ADAPTER_NAME").ok());
         let adapter = match wanted {
             Some(w) => {
-                let all = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+                let all = pollster::block_on(instance.enumerate_adapters(backends()));
                 let names: Vec<String> = all.iter().map(|a| a.get_info().name).collect();
                 all.into_iter()
                     .find(|a| a.get_info().name.to_lowercase().contains(&w.to_lowercase()))
@@ -93,7 +105,11 @@ impl Gpu {
                 compatible_surface: None,
                 apply_limit_buckets: false,
             }))
-            .map_err(|e| Error::new(format!("no GPU adapter: {e}")))?,
+            .map_err(|e| {
+                Error::new(format!(
+                    "no GPU adapter ({e}): install a Vulkan driver (Debian: mesa-vulkan-drivers) or name a wgpu backend in WGPU_BACKEND"
+                ))
+            })?,
         };
         let info = adapter.get_info();
         let limits = adapter.limits();
@@ -481,5 +497,12 @@ mod tests {
     #[test]
     fn the_vote_shader_parses_and_validates() {
         super::validate_wgsl(super::VOTE_WGSL);
+    }
+
+    #[test]
+    fn gl_adapters_are_opened_only_where_wgpu_backend_names_them() {
+        let named = std::env::var("WGPU_BACKEND").is_ok_and(|b| b.contains("gl"));
+        assert_eq!(super::backends().contains(wgpu::Backends::GL), named);
+        assert!(named || super::backends().contains(wgpu::Backends::VULKAN));
     }
 }

@@ -661,7 +661,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Devices => {
             let all = vbspc::gpu::adapters();
             if all.is_empty() {
-                println!("no GPU adapter found (install a Vulkan driver, e.g. Debian's mesa-vulkan-drivers); --backend auto uses the CPU");
+                println!("no GPU adapter found (install a Vulkan driver, e.g. Debian's mesa-vulkan-drivers; a GL adapter is used only where WGPU_BACKEND names gl); --backend auto uses the CPU");
             }
             for a in all {
                 println!(
