@@ -96,45 +96,72 @@ struct Votes {
     pairs: u64,
 }
 
-/// Integer time and range of every photon for a window `w` (s): 2048 time quanta per window,
-/// range quanta a quarter of the bin width (or coarser, so that products stay inside i32).
-fn quantise(pass: &Pass, w: f64, cfg: &Config) -> Result<(Vec<i32>, Vec<i32>, VoteParams, f64)> {
-    let q_t = w / 2048.0;
-    let span = (pass.t[pass.len() - 1] - pass.t[0]) / q_t;
-    if span > i32::MAX as f64 / 2.0 {
-        return Err(Error::new(format!(
-            "a pass of {:.0} s is too long for a {w:.3} s search window; split the input into passes",
-            pass.t[pass.len() - 1] - pass.t[0]
-        )));
+/// One window's quantised input, built once for both the pair budget and the vote.
+struct Window {
+    tq: Vec<i32>,
+    yq: Vec<i32>,
+    params: VoteParams,
+    q_r: f64,
+    /// Every photon's partner ranges (`partner_ranges`).
+    part: Vec<[u32; 4]>,
+}
+
+impl Window {
+    /// Integer time and range of every photon for a window `w` (s): 2048 time quanta per
+    /// window, range quanta a quarter of the bin width (or coarser, so that products stay
+    /// inside i32).
+    fn new(pass: &Pass, w: f64, cfg: &Config) -> Result<Window> {
+        let q_t = w / 2048.0;
+        let span = (pass.t[pass.len() - 1] - pass.t[0]) / q_t;
+        if span > i32::MAX as f64 / 2.0 {
+            return Err(Error::new(format!(
+                "a pass of {:.0} s is too long for a {w:.3} s search window; split the input into passes",
+                pass.t[pass.len() - 1] - pass.t[0]
+            )));
+        }
+        let bw_m = 2.0 * cfg.jitter;
+        let extent = (pass.y_hi - pass.y_lo).max(bw_m);
+        let q_r = (bw_m / 4.0).max(extent / (1u32 << 20) as f64);
+        let bin_width = ((bw_m / q_r).round() as u32).max(1);
+        // Velocities up to a quarter of the gate per window: a faster target crosses the gate
+        // too quickly to be seen in more than one window.
+        let d_max = extent / 8.0 / q_r;
+        let n_bins = ((2.0 * (d_max / bin_width as f64).ceil()) as u32 + 2).clamp(16, MAX_BINS);
+        let tq: Vec<i32> = pass
+            .t
+            .iter()
+            .map(|&x| ((x - pass.t[0]) / q_t).round() as i32)
+            .collect();
+        let yq = pass
+            .y
+            .iter()
+            .map(|&v| ((v - pass.y_lo) / q_r).round() as i32)
+            .collect();
+        let params = VoteParams {
+            n_bins,
+            bin_width,
+            half: 1024,
+            min_dt: 256,
+            max_curv: cfg.max_curv.min(MAX_CURV),
+            n_anchors: 0,
+            _pad: [0; 2],
+        };
+        let all: Vec<u32> = (0..tq.len() as u32).collect();
+        let part = partner_ranges(&tq, &all, params.half, params.min_dt);
+        Ok(Window {
+            tq,
+            yq,
+            params,
+            q_r,
+            part,
+        })
     }
-    let bw_m = 2.0 * cfg.jitter;
-    let extent = (pass.y_hi - pass.y_lo).max(bw_m);
-    let q_r = (bw_m / 4.0).max(extent / (1u32 << 20) as f64);
-    let bin_width = ((bw_m / q_r).round() as u32).max(1);
-    // Velocities up to a quarter of the gate per window: a faster target crosses the gate too
-    // quickly to be seen in more than one window.
-    let d_max = extent / 8.0 / q_r;
-    let n_bins = ((2.0 * (d_max / bin_width as f64).ceil()) as u32 + 2).clamp(16, MAX_BINS);
-    let tq = pass
-        .t
-        .iter()
-        .map(|&x| ((x - pass.t[0]) / q_t).round() as i32)
-        .collect();
-    let yq = pass
-        .y
-        .iter()
-        .map(|&v| ((v - pass.y_lo) / q_r).round() as i32)
-        .collect();
-    let params = VoteParams {
-        n_bins,
-        bin_width,
-        half: 1024,
-        min_dt: 256,
-        max_curv: cfg.max_curv.min(MAX_CURV),
-        n_anchors: 0,
-        _pad: [0; 2],
-    };
-    Ok((tq, yq, params, q_r))
+
+    /// The photon pairs the pass's own votes (its null copies left out) cost, counted as the
+    /// vote takes them.
+    fn pairs(&self) -> u64 {
+        self.part.iter().map(partners).sum()
+    }
 }
 
 /// The partners of one anchor, from its `partner_ranges`: the pairs its vote costs.
@@ -142,25 +169,22 @@ fn partners(p: &[u32; 4]) -> u64 {
     (p[1] - p[0]) as u64 + (p[3] - p[2]) as u64
 }
 
-/// The photon pairs the pass's own votes (its null copies left out) would cost at window `w`,
-/// counted as the vote takes them.
-fn window_pairs(pass: &Pass, w: f64, cfg: &Config) -> Result<u64> {
-    let (tq, _, params, _) = quantise(pass, w, cfg)?;
-    let all: Vec<u32> = (0..tq.len() as u32).collect();
-    let part = partner_ranges(&tq, &all, params.half, params.min_dt);
-    Ok(part.iter().map(partners).sum())
-}
-
 /// The votes of the pass and of its scrambled copies (the null model), in one backend call so
 /// a GPU sees one upload per window: every pulse's photons shifted by a random offset, wrapping
 /// inside the gate, destroys tracks and keeps the rates and the gate's shape. The core
 /// threshold is the score chance alone reaches with probability `cfg.core_alpha`.
-fn vote(pass: &Pass, w: f64, cfg: &Config, backend: &dyn VoteBackend) -> Result<(Votes, u32)> {
+fn vote(pass: &Pass, win: Window, cfg: &Config, backend: &dyn VoteBackend) -> Result<(Votes, u32)> {
     const SAMPLES: usize = 20_000;
-    let (tq, yq, params, q_r) = quantise(pass, w, cfg)?;
+    let Window {
+        tq,
+        yq,
+        params,
+        q_r,
+        part,
+        ..
+    } = win;
     let n = tq.len();
     let all: Vec<u32> = (0..n as u32).collect();
-    let part = partner_ranges(&tq, &all, params.half, params.min_dt);
     let stride = n.div_ceil(SAMPLES).max(1);
     let repeats = SAMPLES.div_ceil(n).min(16);
     let span = yq.iter().copied().max().unwrap_or(0) as i64 + 1;
@@ -897,10 +921,11 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     let mut notes = Vec::new();
     let mut pairs = 0;
     let mut idle = 0;
+    let mut win = Window::new(&pass, w, cfg)?;
     loop {
         let clock = Instant::now();
         let on_device = backend.device_seconds();
-        let (votes, threshold) = vote(&pass, w, cfg, backend)?;
+        let (votes, threshold) = vote(&pass, win, cfg, backend)?;
         timings.push(("vote", clock.elapsed().as_secs_f64()));
         pairs += votes.pairs;
         if let (Some(a), Some(b)) = (on_device, backend.device_seconds()) {
@@ -937,7 +962,8 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             break;
         }
         let next = (2.0 * w).min(duration);
-        let pairs = window_pairs(&pass, next, cfg)? as f64;
+        win = Window::new(&pass, next, cfg)?;
+        let pairs = win.pairs() as f64;
         if pairs > cfg.max_pairs {
             notes.push(format!(
                 "stopped doubling the search window at T = {w:.3} s: T = {next:.3} s would vote {pairs:.1e} photon pairs (budget {:.1e}, --max-pairs)",
@@ -1082,7 +1108,7 @@ pub(crate) mod tests {
         let cfg = Config::default();
         let pass = prepare(&sim.photons, &cfg).unwrap().unwrap();
         let first = pass.first_window(&cfg);
-        let second = window_pairs(&pass, 2.0 * first, &cfg).unwrap() as f64;
+        let second = Window::new(&pass, 2.0 * first, &cfg).unwrap().pairs() as f64;
         let stop = |max_pairs: f64| {
             let cfg = Config {
                 max_pairs,
