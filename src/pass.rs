@@ -22,6 +22,8 @@ pub(crate) struct Pass {
     pub rho: f64,
     pub y_lo: f64,
     pub y_hi: f64,
+    /// The central 99 % of the gate's residual (m): the width noise is spread over.
+    width: f64,
     /// Ranges of a space object from its station (all beyond `ORBITAL_RANGE`): the squared
     /// model (see `fit`) then describes its tracks.
     pub orbital: bool,
@@ -48,7 +50,11 @@ impl Pass {
             pulse.push(epochs.len() as u32 - 1);
         }
         let period = pulse_period(&epochs);
-        let y = detrend(&t, &r);
+        // The gate's own residual measures the gate's width, whatever a part's own residual
+        // along its track (`detrend_apart`) then narrows.
+        let gate = detrend(&t, &r);
+        let width = central_width(&gate);
+        let y = detrend_apart(&t, &r, gate);
         let (y_lo, y_hi) = y
             .iter()
             .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
@@ -64,6 +70,7 @@ impl Pass {
             rho: 0.0,
             y_lo,
             y_hi,
+            width,
         };
         pass.rho = pass.noise_density(n);
         Ok(pass)
@@ -111,16 +118,20 @@ impl Pass {
     /// the first search's thresholds slightly conservative; in a station's well-gated data
     /// they are most photons, so the density is measured again once the tracks are known.
     pub(crate) fn noise_density(&self, free: usize) -> f64 {
-        let mut y = self.y.clone();
-        if y.len() < 2 {
+        if self.len() < 2 {
             return 0.0;
         }
-        y.sort_by(f64::total_cmp);
-        let q = |f: f64| y[((y.len() - 1) as f64 * f) as usize];
-        let width = (q(0.995) - q(0.005)).max(1e-6);
         let inside = (free as f64 * 0.99).max(1.0);
-        inside / (self.pulses_in(self.t[0], self.t[self.len() - 1]) * width)
+        inside / (self.pulses_in(self.t[0], self.t[self.len() - 1]) * self.width)
     }
+}
+
+/// The central 99 % of a residual (m): a lone far photon must not widen it.
+fn central_width(y: &[f64]) -> f64 {
+    let mut y = y.to_vec();
+    y.sort_by(f64::total_cmp);
+    let q = |f: f64| y[((y.len() - 1) as f64 * f) as usize];
+    (q(0.995) - q(0.005)).max(1e-6)
 }
 
 /// The nearest a space object's range can be (m): no orbit lies below about 100 km. A smaller
@@ -138,6 +149,42 @@ fn pulse_period(epochs: &[f64]) -> f64 {
     d.sort_by(f64::total_cmp);
     let near: Vec<f64> = d.iter().copied().filter(|&x| x < 1.5 * d[0]).collect();
     near[near.len() / 2]
+}
+
+/// `detrend`, and for each part of the pass between gaps of an eighth of it or more (parts of
+/// at least `PART` photons) its own, along its track (`along_track`), where that leaves its
+/// photons, in time order, at least twice as close: a station's pass can pause for minutes
+/// (MLRS Beacon-C, 2007-05-11 19:47: 37 records in 36 s, two minutes of nothing, then 120 of
+/// clutter about a drifting gate), and the gate track through all of it follows the sparse
+/// part's track only roughly (there its residual still curved by 140 m, more than the votes
+/// follow: none of the 37 was found). Votes pair photons within a window and tracks are
+/// fitted in range, so a part's own offset harms neither. Only such parts: taken along the
+/// track everywhere (tried), the residuals of SISL's passes narrowed too, and one of them
+/// (2017-12-20 02:51) lost 4 of its 161 found records where its seeds formed differently.
+fn detrend_apart(t: &[f64], r: &[f64], mut y: Vec<f64>) -> Vec<f64> {
+    // A part's own gate track needs 8 blocks of 4 photons (`gate_track`).
+    const PART: usize = 32;
+    let n = t.len();
+    let gap = (t[n - 1] - t[0]) / 8.0;
+    let mut cuts = vec![0];
+    for i in 1..n {
+        let last = cuts[cuts.len() - 1];
+        if t[i] - t[i - 1] >= gap && i - last >= PART && n - i >= PART {
+            cuts.push(i);
+        }
+    }
+    if cuts.len() == 1 {
+        return y;
+    }
+    cuts.push(n);
+    for c in cuts.windows(2) {
+        let (a, b) = (c[0], c[1]);
+        let own = along_track(&t[a..b], detrend(&t[a..b], &r[a..b]));
+        if closer(&own, &y[a..b]) {
+            y[a..b].copy_from_slice(&own);
+        }
+    }
+    y
 }
 
 /// Range with the range gate's motion removed, from the envelope of all photons; the range
@@ -165,10 +212,39 @@ fn detrend(t: &[f64], r: &[f64]) -> Vec<f64> {
         return timed;
     }
     let long = detrend_by(t, r, BLOCK / 4, f64::INFINITY);
-    if 2.0 * median_step(&long) < median_step(&timed) {
+    if closer(&long, &timed) {
         long
     } else {
         timed
+    }
+}
+
+/// The residual of a part where its photons are mostly one track's: a block's mid-range lies
+/// off a curving track by its curvature over the block, which is seconds long in sparse
+/// data. The photons themselves then trace the track: a piecewise fit through the running
+/// median of five photons (which a lone noise photon cannot move) is taken off where that
+/// leaves the photons, in time order, at least twice as close.
+fn along_track(t: &[f64], y: Vec<f64>) -> Vec<f64> {
+    const RUN: usize = 5;
+    if t.len() < 4 * RUN {
+        return y;
+    }
+    let median: Vec<f64> = (0..y.len())
+        .map(|i| {
+            let a = i.saturating_sub(RUN / 2).min(y.len() - RUN);
+            let mut v = y[a..a + RUN].to_vec();
+            v.sort_by(f64::total_cmp);
+            v[RUN / 2]
+        })
+        .collect();
+    let Some(g) = fit_piecewise(t, &median, None, Model::upto(3), RUN) else {
+        return y;
+    };
+    let along: Vec<f64> = y.iter().zip(t).map(|(&v, &x)| v - g.eval(x)).collect();
+    if closer(&along, &y) {
+        along
+    } else {
+        y
     }
 }
 
@@ -184,6 +260,11 @@ fn detrend_by(t: &[f64], r: &[f64], block: usize, max_len: f64) -> Vec<f64> {
         }
     }
     y
+}
+
+/// Whether residual `a` leaves the photons, in time order, at least twice as close as `b`.
+fn closer(a: &[f64], b: &[f64]) -> bool {
+    2.0 * median_step(a) < median_step(b)
 }
 
 /// The median distance between photons next in time order: small where the residual is a
@@ -245,4 +326,42 @@ fn gate_track(t: &[f64], y: &[f64], block: usize, max_len: f64) -> Option<Piecew
         .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
     spread.sort_by(f64::total_cmp);
     (hi - lo > 0.5 * spread[spread.len() / 2]).then_some(g)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn a_sparse_track_before_a_long_pause_is_detrended_on_its_own() {
+        // As MLRS Beacon-C on 2007-05-11 at 19:47: a record a second about closest approach
+        // (1 600 km, 7 km/s: 30 m/s^2 of curvature) for 40 s, two minutes of nothing, then
+        // clutter 1.4 km wide about a receding gate.
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let (mut t, mut r) = (Vec::new(), Vec::new());
+        for k in 0..40 {
+            let x = k as f64;
+            t.push(x);
+            r.push((1.6e6f64.powi(2) + (7e3 * (x - 15.0)).powi(2)).sqrt());
+        }
+        for k in 0..120 {
+            let x = 160.0 + 0.7 * k as f64;
+            t.push(x);
+            r.push(1.84e6 + 3.4e3 * (x - 160.0) + rng.gen_range(-700.0..700.0));
+        }
+        let spread = |y: &[f64]| {
+            let (lo, hi) = y[..40]
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+            hi - lo
+        };
+        assert!(
+            spread(&detrend(&t, &r)) > 100.0,
+            "{}",
+            spread(&detrend(&t, &r))
+        );
+        let apart = detrend_apart(&t, &r, detrend(&t, &r));
+        assert!(spread(&apart) < 5.0, "{}", spread(&apart));
+    }
 }

@@ -775,8 +775,9 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
         .map(|l| l.split(',').collect())
         .collect();
     // Agreement with the station's flags (issue target: >= 0.95 on every pass with >= 50
-    // station-signal records, all of which meet it; so does YARL's pass of 40, all signal).
-    // Beacon-C pass 2 (47 records) is held near today's level so a regression fails. `None`:
+    // station-signal records, all of which meet it; so do YARL's pass of 40, all signal, and
+    // Beacon-C's pass 2 of 47, whose part before a two-minute pause is detrended on its own
+    // (0.321 until 2026-12-17). `None`:
     // the station flagged nothing (SISL); its records lie on smooth tracks, so nearly all
     // must be found.
     let j = "jason2_20180105.frd";
@@ -785,7 +786,7 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
         ("7080_etalon2_crd_20080506_10_00.frd", 1, Some(0.95)),
         ("7080_lageos1_crd_20071202_16_00.frd", 1, Some(0.95)),
         ("beaconc_20070511.frd", 1, Some(0.95)),
-        ("beaconc_20070511.frd", 2, Some(0.30)),
+        ("beaconc_20070511.frd", 2, Some(0.95)),
         ("beaconc_20070511.frd", 3, Some(0.95)),
         (j, 1, None),
         (j, 2, None),
