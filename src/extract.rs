@@ -903,9 +903,12 @@ pub(crate) fn extract_seeded(
     })
 }
 
-/// VBSPC over all photons of one pass.
+/// VBSPC over all photons of one pass. Where it finds nothing and the pass is mostly one
+/// track's photons, it searches again along that track (`Pass::along_track`): a sparse track
+/// can curve faster than a window's votes follow in the gate track's residual (MLRS
+/// Beacon-C, 2007-05-11 19:47, its 37 records about closest approach as a pass of their own:
+/// the residual curved by 300 m and none was found).
 pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Result<Extraction> {
-    let mut timings = Vec::new();
     let clock = Instant::now();
     let Some(mut pass) = prepare(photons, cfg)? else {
         return Ok(Extraction {
@@ -913,7 +916,38 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             ..Default::default()
         });
     };
-    timings.push(("prepare", clock.elapsed().as_secs_f64()));
+    let timings = vec![("prepare", clock.elapsed().as_secs_f64())];
+    let first = search_pass(&mut pass, photons.len(), cfg, backend, timings)?;
+    if !first.tracks.is_empty() {
+        return Ok(first);
+    }
+    let clock = Instant::now();
+    let Some(mut along) = pass.along_track() else {
+        return Ok(first);
+    };
+    let timings = vec![("along the track", clock.elapsed().as_secs_f64())];
+    let mut again = search_pass(&mut along, photons.len(), cfg, backend, timings)?;
+    if again.tracks.is_empty() {
+        return Ok(first);
+    }
+    again.notes.insert(
+        0,
+        "nothing was found on the gate track's residual; searched again along the pass's own track"
+            .into(),
+    );
+    again.pairs += first.pairs;
+    again.timings.splice(0..0, first.timings);
+    Ok(again)
+}
+
+/// One VBSPC search of a prepared pass of `n` input photons.
+fn search_pass(
+    pass: &mut Pass,
+    n: usize,
+    cfg: &Config,
+    backend: &dyn VoteBackend,
+    mut timings: Vec<(&'static str, f64)>,
+) -> Result<Extraction> {
     let duration = pass.duration();
     let mut w = pass.first_window(cfg);
     let mut found: Vec<(Vec<usize>, Track)> = Vec::new();
@@ -921,11 +955,11 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     let mut notes = Vec::new();
     let mut pairs = 0;
     let mut idle = 0;
-    let mut win = Window::new(&pass, w, cfg)?;
+    let mut win = Window::new(pass, w, cfg)?;
     loop {
         let clock = Instant::now();
         let on_device = backend.device_seconds();
-        let (votes, threshold) = vote(&pass, win, cfg, backend)?;
+        let (votes, threshold) = vote(pass, win, cfg, backend)?;
         timings.push(("vote", clock.elapsed().as_secs_f64()));
         pairs += votes.pairs;
         if let (Some(a), Some(b)) = (on_device, backend.device_seconds()) {
@@ -934,8 +968,8 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         let clock = Instant::now();
         let before: usize = found.iter().map(|(m, _)| m.len()).sum();
         let added = adopt(
-            &pass,
-            seeds(&pass, &votes, threshold, w, cfg),
+            pass,
+            seeds(pass, &votes, threshold, w, cfg),
             w,
             cfg,
             &mut found,
@@ -962,7 +996,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             break;
         }
         let next = (2.0 * w).min(duration);
-        win = Window::new(&pass, next, cfg)?;
+        win = Window::new(pass, next, cfg)?;
         let pairs = win.pairs() as f64;
         if pairs > cfg.max_pairs {
             notes.push(format!(
@@ -994,7 +1028,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     if cfg.window.is_none() && !dense {
         let clock = Instant::now();
         let none = vec![false; pass.len()];
-        match track_before_detect::search(&pass, cfg, &none) {
+        match track_before_detect::search(pass, cfg, &none) {
             Search::Seed(seed, curve) => (chain, rigid) = (seed, curve),
             // Where nothing was found the user should know a search was left out.
             Search::TooLarge { cells, votes } if found.is_empty() => notes.push(format!(
@@ -1007,7 +1041,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         if found.is_empty() {
             // Adopted or refused, it has nothing left to contest.
             let seed = std::mem::take(&mut chain);
-            if adopt_search(&pass, seed, rigid.take(), &none, w, cfg, &mut found) {
+            if adopt_search(pass, seed, rigid.take(), &none, w, cfg, &mut found) {
                 window = Some(w);
                 more = true;
             }
@@ -1016,20 +1050,20 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     }
     if let Some(w) = window {
         let clock = Instant::now();
-        let free = claimed(&pass, &found).iter().filter(|&&c| !c).count();
+        let free = claimed(pass, &found).iter().filter(|&&c| !c).count();
         pass.rho = pass.noise_density(free);
         if !chain.is_empty() {
             let none = vec![false; pass.len()];
-            let mut nulls = Nulls::new(&pass, cfg, &none);
+            let mut nulls = Nulls::new(pass, cfg, &none);
             let seed = std::mem::take(&mut chain);
-            more = contest(&pass, &mut found, seed, w, cfg, Some(&mut nulls));
+            more = contest(pass, &mut found, seed, w, cfg, Some(&mut nulls));
         }
         if let Some(rigid) = &rigid {
-            for seed in track_before_detect::contenders(&pass, cfg, rigid, cfg.max_targets) {
-                contest(&pass, &mut found, seed, w, cfg, None);
+            for seed in track_before_detect::contenders(pass, cfg, rigid, cfg.max_targets) {
+                contest(pass, &mut found, seed, w, cfg, None);
             }
         }
-        settle(&pass, &mut found, w, cfg);
+        settle(pass, &mut found, w, cfg);
         timings.push(("contest+settle", clock.elapsed().as_secs_f64()));
         // A round goes on only where it changed what the next search sees (the photons the
         // tracks claim): a track that the settling drops again would otherwise be found
@@ -1040,21 +1074,21 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
                 break;
             }
             let clock = Instant::now();
-            let taken = claimed(&pass, &found);
-            more = match track_before_detect::search(&pass, cfg, &taken) {
+            let taken = claimed(pass, &found);
+            more = match track_before_detect::search(pass, cfg, &taken) {
                 Search::Seed(seed, rigid) => {
-                    adopt_search(&pass, seed, rigid, &taken, w, cfg, &mut found)
+                    adopt_search(pass, seed, rigid, &taken, w, cfg, &mut found)
                 }
                 Search::TooLarge { .. } => false,
             };
             if more {
-                settle(&pass, &mut found, w, cfg);
-                more = claimed(&pass, &found) != taken;
+                settle(pass, &mut found, w, cfg);
+                more = claimed(pass, &found) != taken;
             }
             timings.push(("track-before-detect", clock.elapsed().as_secs_f64()));
         }
     }
-    let (labels, tracks) = conclude(&pass, found, photons.len(), cfg, &mut timings);
+    let (labels, tracks) = conclude(pass, found, n, cfg, &mut timings);
     Ok(Extraction {
         labels,
         tracks,
@@ -1243,6 +1277,26 @@ pub(crate) mod tests {
         );
         assert_eq!(kept, on_track);
         assert_eq!(near(&track_fit(&pass, &kept, pass.model(2)).unwrap()), 40);
+    }
+
+    #[test]
+    fn a_sparse_pass_about_closest_approach_is_found_along_its_track() {
+        // MLRS Beacon-C's first 36 s of 2007-05-11 19:47, as a pass of its own: 37 records
+        // about closest approach (1 600 km, 30 m/s^2 of curvature) on a tenth of the 10 Hz
+        // pulses, one the station flagged as noise. The gate track's residual still curves by
+        // 300 m and no window's votes follow it.
+        let csv = include_str!("../data/beaconc_20070511_pass2_first_36s.csv");
+        let mut photons = Photons::default();
+        let mut flags = Vec::new();
+        for line in csv.lines().skip(1) {
+            let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+            photons.push(f[0], f[1]);
+            flags.push(f[2] as u32);
+        }
+        let found = extract(&photons, &Config::default(), &crate::vote::CpuVote).unwrap();
+        assert_eq!(found.tracks.len(), 1, "{:?}", found.notes);
+        let signal = |&f: &u32| if f == 2 { 1 } else { 0 };
+        assert_eq!(found.labels, flags.iter().map(signal).collect::<Vec<u32>>());
     }
 
     #[test]

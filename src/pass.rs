@@ -55,9 +55,7 @@ impl Pass {
         let gate = detrend(&t, &r);
         let width = central_width(&gate);
         let y = detrend_apart(&t, &r, gate);
-        let (y_lo, y_hi) = y
-            .iter()
-            .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+        let (y_lo, y_hi) = bounds(&y);
         let orbital = r.iter().all(|&x| x >= ORBITAL_RANGE);
         let mut pass = Pass {
             orbital,
@@ -74,6 +72,26 @@ impl Pass {
         };
         pass.rho = pass.noise_density(n);
         Ok(pass)
+    }
+
+    /// The pass searched along its own track (`along_track` over all of it), where that
+    /// leaves its photons at least twice as close; the gate's width, and so the noise density,
+    /// stays.
+    pub(crate) fn along_track(&self) -> Option<Pass> {
+        let y = along_track(&self.t, &self.y)?;
+        let (y_lo, y_hi) = bounds(&y);
+        let mut pass = Pass {
+            idx: self.idx.clone(),
+            t: self.t.clone(),
+            r: self.r.clone(),
+            y,
+            pulse: self.pulse.clone(),
+            y_lo,
+            y_hi,
+            ..*self
+        };
+        pass.rho = pass.noise_density(pass.len());
+        Some(pass)
     }
 
     pub fn len(&self) -> usize {
@@ -124,6 +142,12 @@ impl Pass {
         let inside = (free as f64 * 0.99).max(1.0);
         inside / (self.pulses_in(self.t[0], self.t[self.len() - 1]) * self.width)
     }
+}
+
+/// The least and the greatest of a residual.
+fn bounds(y: &[f64]) -> (f64, f64) {
+    y.iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)))
 }
 
 /// The central 99 % of a residual (m): a lone far photon must not widen it.
@@ -179,7 +203,8 @@ fn detrend_apart(t: &[f64], r: &[f64], mut y: Vec<f64>) -> Vec<f64> {
     cuts.push(n);
     for c in cuts.windows(2) {
         let (a, b) = (c[0], c[1]);
-        let own = along_track(&t[a..b], detrend(&t[a..b], &r[a..b]));
+        let own = detrend(&t[a..b], &r[a..b]);
+        let own = along_track(&t[a..b], &own).unwrap_or(own);
         if closer(&own, &y[a..b]) {
             y[a..b].copy_from_slice(&own);
         }
@@ -224,10 +249,10 @@ fn detrend(t: &[f64], r: &[f64]) -> Vec<f64> {
 /// data. The photons themselves then trace the track: a piecewise fit through the running
 /// median of five photons (which a lone noise photon cannot move) is taken off where that
 /// leaves the photons, in time order, at least twice as close.
-fn along_track(t: &[f64], y: Vec<f64>) -> Vec<f64> {
+fn along_track(t: &[f64], y: &[f64]) -> Option<Vec<f64>> {
     const RUN: usize = 5;
     if t.len() < 4 * RUN {
-        return y;
+        return None;
     }
     let median: Vec<f64> = (0..y.len())
         .map(|i| {
@@ -237,15 +262,9 @@ fn along_track(t: &[f64], y: Vec<f64>) -> Vec<f64> {
             v[RUN / 2]
         })
         .collect();
-    let Some(g) = fit_piecewise(t, &median, None, Model::upto(3), RUN) else {
-        return y;
-    };
+    let g = fit_piecewise(t, &median, None, Model::upto(3), RUN)?;
     let along: Vec<f64> = y.iter().zip(t).map(|(&v, &x)| v - g.eval(x)).collect();
-    if closer(&along, &y) {
-        along
-    } else {
-        y
-    }
+    closer(&along, y).then_some(along)
 }
 
 /// `detrend` with blocks of up to `block` photons within `max_len` seconds.
