@@ -181,7 +181,6 @@ fn vote(pass: &Pass, win: Window, cfg: &Config, backend: &dyn VoteBackend) -> Re
         params,
         q_r,
         part,
-        ..
     } = win;
     let n = tq.len();
     let all: Vec<u32> = (0..n as u32).collect();
@@ -927,17 +926,26 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     };
     let timings = vec![("along the track", clock.elapsed().as_secs_f64())];
     let mut again = search_pass(&mut along, photons.len(), cfg, backend, timings)?;
-    if again.tracks.is_empty() {
-        return Ok(first);
-    }
-    again.notes.insert(
-        0,
-        "nothing was found on the gate track's residual; searched again along the pass's own track"
-            .into(),
-    );
-    again.pairs += first.pairs;
-    again.timings.splice(0..0, first.timings);
-    Ok(again)
+    // Both searches' work counts, whichever is kept.
+    let pairs = first.pairs + again.pairs;
+    let timings = first
+        .timings
+        .iter()
+        .chain(&again.timings)
+        .copied()
+        .collect();
+    let mut out = if again.tracks.is_empty() {
+        first
+    } else {
+        again.notes.insert(
+            0,
+            "nothing was found on the gate track's residual; searched again along the pass's own track"
+                .into(),
+        );
+        again
+    };
+    (out.pairs, out.timings) = (pairs, timings);
+    Ok(out)
 }
 
 /// One VBSPC search of a prepared pass of `n` input photons.

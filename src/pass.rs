@@ -370,9 +370,7 @@ mod tests {
             r.push(1.84e6 + 3.4e3 * (x - 160.0) + rng.gen_range(-700.0..700.0));
         }
         let spread = |y: &[f64]| {
-            let (lo, hi) = y[..40]
-                .iter()
-                .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+            let (lo, hi) = bounds(&y[..40]);
             hi - lo
         };
         assert!(
