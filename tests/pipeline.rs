@@ -350,6 +350,25 @@ fn gpu_hough_accumulator_equals_cpu_accumulator() {
 }
 
 #[test]
+fn opening_the_gpu_on_a_headless_machine_prints_no_wayland_error() {
+    // Without XDG_RUNTIME_DIR, lavapipe's Wayland probe printed "error: XDG_RUNTIME_DIR is
+    // invalid or not set" twice on every command that opened the GPU, the README's demo too.
+    if gpu().is_none() {
+        return;
+    }
+    let out = bin()
+        .arg("devices")
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && !err.contains("XDG_RUNTIME_DIR"),
+        "{err}"
+    );
+}
+
+#[test]
 fn baselines_find_the_target_and_oc_survives_a_time_bias() {
     let cfg = Config::default();
     let sc = Scenario::preset("table1").unwrap();
