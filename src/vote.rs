@@ -219,11 +219,12 @@ impl VoteBackend for CpuVote {
 
     fn vote(&self, params: &VoteParams, input: &VoteInput) -> crate::error::Result<VoteOutput> {
         use rayon::prelude::*;
+        let chunked = Chunked::new(input);
         let pairs: Vec<(u32, u32)> = (0..input.anchor.len())
             .into_par_iter()
             .map_init(
                 || FastAnchor::new(params),
-                |fast, a| fast.vote(params, input, a),
+                |fast, a| fast.vote(params, &chunked, a),
             )
             .collect();
         let (score, rank) = pairs.into_iter().unzip();
@@ -231,8 +232,74 @@ impl VoteBackend for CpuVote {
     }
 }
 
-/// One anchor's votes without integer division and with a cheap peak scan; same results as the
-/// reference functions.
+/// A vote's input with its photons also in chunks of `CHUNK` consecutive indices, each chunk's
+/// photons sorted by range, with the chunk's time bounds. A partner votes inside the bins only if `|dy| * half <= (n_bins / 2) *
+/// bin_width * |dt|` (`vote_bin`), so within a chunk only the photons of a range band about the
+/// anchor can. Where one side of an anchor has `LONG` partners or more, the fast path visits
+/// the bands of the chunks they lie in alone (most partners of a long window lie far outside
+/// them) and gives the same histograms.
+pub struct Chunked<'a> {
+    pub input: &'a VoteInput,
+    // Empty where no anchor has a side of `LONG` partners: nothing reads them then.
+    /// Range, time and index of each chunk's photons, ascending range within each chunk.
+    y: Vec<i32>,
+    t: Vec<i32>,
+    index: Vec<u32>,
+    /// Earliest and latest time per chunk.
+    t_lo: Vec<i32>,
+    t_hi: Vec<i32>,
+}
+
+/// Photons per chunk: a band search costs about the log of a chunk, and visits the chunk's
+/// photons in the band.
+const CHUNK: usize = 32;
+/// Partners on one side from which the chunks' bands pay: fewer are visited one by one.
+const LONG: usize = 2 * CHUNK;
+
+impl<'a> Chunked<'a> {
+    pub fn new(input: &'a VoteInput) -> Chunked<'a> {
+        use rayon::prelude::*;
+        let long = |r: &[u32; 4]| r[1] - r[0] >= LONG as u32 || r[3] - r[2] >= LONG as u32;
+        if !input.part.iter().any(long) {
+            return Chunked {
+                input,
+                y: Vec::new(),
+                t: Vec::new(),
+                index: Vec::new(),
+                t_lo: Vec::new(),
+                t_hi: Vec::new(),
+            };
+        }
+        // Range above index in one key (the range's sign bit flipped, so that unsigned order
+        // is signed order): each chunk sorts as plain integers.
+        let mut key: Vec<u64> = (input.yq.iter().zip(0u32..))
+            .map(|(&y, j)| ((y as u32 ^ 1 << 31) as u64) << 32 | j as u64)
+            .collect();
+        key.par_chunks_mut(CHUNK).for_each(|c| c.sort_unstable());
+        let index: Vec<u32> = key.iter().map(|&k| k as u32).collect();
+        let bounds = |f: fn(i32, i32) -> i32| -> Vec<i32> {
+            input
+                .tq
+                .chunks(CHUNK)
+                .map(|c| c.iter().copied().reduce(f).unwrap_or(0))
+                .collect()
+        };
+        Chunked {
+            input,
+            y: key
+                .iter()
+                .map(|&k| ((k >> 32) as u32 ^ 1 << 31) as i32)
+                .collect(),
+            t: index.iter().map(|&j| input.tq[j as usize]).collect(),
+            index,
+            t_lo: bounds(i32::min),
+            t_hi: bounds(i32::max),
+        }
+    }
+}
+
+/// One anchor's votes without integer division, over the range bands of `Chunked` where its
+/// partners are many, and with a cheap peak scan; same results as the reference functions.
 ///
 /// Binning: `floor(floor(n / |dt|) / w) = floor(n / (|dt| w))` for integers. For a quotient
 /// that lands in a bin (`|q| < n_bins <= 2^12`) the f64 product `n * (1 / (|dt| w))` and the
@@ -245,7 +312,9 @@ impl VoteBackend for CpuVote {
 /// Peak: two ways, chosen before voting from the anchor's partner count (the most bins its
 /// votes can touch). Sparse, where few bins can get votes: the histogram lists the bins it
 /// touches, the triangle sums are built and reset next to those only, and the scan visits only
-/// their neighbours (the rest score zero), so an anchor costs its partners, not its bins.
+/// their neighbours (the rest score zero), so an anchor costs its partners, not its bins; after
+/// an offset whose best holds the second side's largest triangle, only the first side's
+/// neighbours are visited (a bin with votes on one side alone cannot win there).
 /// Dense, where most may: the votes go in without that bookkeeping (whose branch on a bin's
 /// first vote the processor cannot predict), one out of range into a spare bin, and the
 /// triangles, the scan (a sum and a maximum the compiler vectorises, then the first bin
@@ -258,6 +327,9 @@ pub struct FastAnchor {
     /// `1 / (d * bin_width)` for `d` in `0..=half`, padded to a power of two so that a mask,
     /// not a bounds check, keeps the hot loop's index inside.
     inv: Vec<f64>,
+    /// The largest `|dy|` that lands in a bin at a time offset `d` in `0..=half`:
+    /// `floor((n_bins / 2) * bin_width * d / half)` (`Chunked`).
+    band: Vec<i32>,
     /// Triangle sums per side, padded by `max_curv + 1` bins at each end so that every offset
     /// reads inside; zero between anchors.
     tri: [Vec<u32>; 2],
@@ -307,6 +379,9 @@ impl FastAnchor {
             inv: (0..(p.half + 1).next_power_of_two())
                 .map(|d| 1.0 / (d.clamp(1, p.half) as f64 * p.bin_width as f64))
                 .collect(),
+            band: (0..=p.half as i64)
+                .map(|d| (p.n_bins as i64 / 2 * p.bin_width as i64 * d / p.half as i64) as i32)
+                .collect(),
             tri: [vec![0; len], vec![0; len]],
             touched: [Vec::new(), Vec::new()],
             exact: p.half as u64 * p.bin_width as u64 <= 1 << 16,
@@ -314,40 +389,40 @@ impl FastAnchor {
         }
     }
 
-    pub fn vote(&mut self, p: &VoteParams, input: &VoteInput, a: usize) -> (u32, u32) {
-        self.vote_with(p, input, a, Scan::Auto)
+    pub fn vote(&mut self, p: &VoteParams, chunked: &Chunked, a: usize) -> (u32, u32) {
+        self.vote_with(p, chunked, a, Scan::Auto)
     }
 
     pub fn vote_with(
         &mut self,
         p: &VoteParams,
-        input: &VoteInput,
+        chunked: &Chunked,
         a: usize,
         scan: Scan,
     ) -> (u32, u32) {
         #[cfg(target_arch = "x86_64")]
         if self.avx2 {
             // SAFETY: `avx2` is set only where the processor reports AVX2.
-            return unsafe { self.vote_avx2(p, input, a, scan) };
+            return unsafe { self.vote_avx2(p, chunked, a, scan) };
         }
-        self.vote_on(p, input, a, scan)
+        self.vote_on(p, chunked, a, scan)
     }
 
     /// The same code compiled for AVX2: the dense path's sums and maxima eight lanes wide, with
     /// the unsigned maximum that baseline x86-64 (SSE2) lacks.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn vote_avx2(&mut self, p: &VoteParams, input: &VoteInput, a: usize, scan: Scan) -> (u32, u32) {
-        self.vote_on(p, input, a, scan)
+    fn vote_avx2(&mut self, p: &VoteParams, chunked: &Chunked, a: usize, scan: Scan) -> (u32, u32) {
+        self.vote_on(p, chunked, a, scan)
     }
 
     #[inline(always)]
-    fn vote_on(&mut self, p: &VoteParams, input: &VoteInput, a: usize, scan: Scan) -> (u32, u32) {
+    fn vote_on(&mut self, p: &VoteParams, chunked: &Chunked, a: usize, scan: Scan) -> (u32, u32) {
         if !self.exact {
-            anchor_histograms(p, input, a, &mut self.hist);
+            anchor_histograms(p, chunked.input, a, &mut self.hist);
             return anchor_peak(p, &self.hist);
         }
-        let r = input.part[a];
+        let r = chunked.input.part[a];
         let partners = (r[1] - r[0] + r[3] - r[2]) as usize;
         let sparse = match scan {
             Scan::Dense => false,
@@ -355,12 +430,12 @@ impl FastAnchor {
             Scan::Auto => SPARSE_COST[self.avx2 as usize] * partners < p.n_bins as usize,
         };
         if sparse {
-            self.histogram::<true>(p, input, a);
+            self.histogram::<true>(p, chunked, a);
             let best = self.sparse_peak(p);
             self.reset(p);
             best
         } else {
-            self.histogram::<false>(p, input, a);
+            self.histogram::<false>(p, chunked, a);
             let best = self.dense_peak(p);
             self.hist.fill(0);
             self.tri.iter_mut().for_each(|t| t.fill(0));
@@ -371,14 +446,15 @@ impl FastAnchor {
     /// Votes anchor `a`'s partners into the (clear) histogram and builds their triangles: next
     /// to the bins touched, which it lists (`SPARSE`), or over every bin.
     #[inline(always)]
-    fn histogram<const SPARSE: bool>(&mut self, p: &VoteParams, input: &VoteInput, a: usize) {
+    fn histogram<const SPARSE: bool>(&mut self, p: &VoteParams, chunked: &Chunked, a: usize) {
+        let input = chunked.input;
         let nb = p.n_bins as usize;
         let pad = p.max_curv as usize + 1;
         let i = input.anchor[a] as usize;
         let (ti, yi) = (input.tq[i], input.yq[i]);
         let r = input.part[a];
         let (half, centre) = (p.half as i32, (nb / 2) as i32);
-        let (tq, yq, inv) = (&input.tq[..], &input.yq[..], &self.inv[..]);
+        let inv = &self.inv[..];
         let mask = inv.len() - 1;
         // The side fixes the sign of dt (before: negative), so it folds into constants. Zipped
         // slices and the masked table leave the loop without bounds checks (docs/performance.md
@@ -387,8 +463,7 @@ impl FastAnchor {
             let h = &mut self.hist[side * (nb + 1)..][..nb + 1];
             let touched = &mut self.touched[side];
             let scale = half * sign;
-            let (lo, hi) = (lo as usize, hi as usize);
-            for (&tj, &yj) in tq[lo..hi].iter().zip(&yq[lo..hi]) {
+            let mut vote = |tj: i32, yj: i32| {
                 let d = ((tj - ti) * sign) as usize;
                 let n = (yj - yi) * scale;
                 let k = ((n as f64 * inv[d & mask] + BIAS) + ROUND).to_bits() as i32 + centre;
@@ -402,6 +477,36 @@ impl FastAnchor {
                 } else {
                     // A negative bin is a large unsigned one: both ends go to the spare bin.
                     h[(k as u32).min(nb as u32) as usize] += 1;
+                }
+            };
+            // A short range one by one; a long one by the bands of the chunks it touches,
+            // where in a chunk at an end of the range the photons outside it are passed over
+            // by index.
+            let (lo, hi) = (lo as usize, hi as usize);
+            if hi - lo < LONG {
+                for j in lo..hi {
+                    vote(input.tq[j], input.yq[j]);
+                }
+            } else {
+                for c in (lo / CHUNK * CHUNK..hi).step_by(CHUNK) {
+                    let (b, end) = (c / CHUNK, (c + CHUNK).min(input.yq.len()));
+                    // The range's partners lie at most `half` away.
+                    let dt = (chunked.t_lo[b] - ti)
+                        .abs()
+                        .max((chunked.t_hi[b] - ti).abs());
+                    let band = self.band[dt.min(half) as usize];
+                    let whole = lo <= c && end <= hi;
+                    let ys = &chunked.y[c..end];
+                    let from = ys.partition_point(|&y| y < yi - band);
+                    let rest = ys[from..].iter().zip(&chunked.t[c + from..end]);
+                    for ((&yj, &tj), &j) in rest.zip(&chunked.index[c + from..end]) {
+                        if yj > yi + band {
+                            break;
+                        }
+                        if whole || (lo..hi).contains(&(j as usize)) {
+                            vote(tj, yj);
+                        }
+                    }
                 }
             }
             let t = &mut self.tri[side];
@@ -510,31 +615,45 @@ impl FastAnchor {
                 .max()
                 .unwrap_or(0)
         };
-        let bound = top(0) + top(1);
+        let (top0, top1) = (top(0), top(1));
+        // The side with fewer touched bins is scanned first.
+        let sides = if self.touched[0].len() <= self.touched[1].len() {
+            [0, 1]
+        } else {
+            [1, 0]
+        };
         let mut best = (0u32, 0u32);
         for o in 0..=2 * p.max_curv {
-            if best.0 == bound {
+            if best.0 == top0 + top1 {
                 break;
             }
             // Bin k reads tri(0, k - c) and tri(1, k + c).
             let c = VoteParams::offset(o);
-            let mut consider = |k: i32| {
+            let consider = |best: &mut (u32, u32), k: i32| {
                 if (0..nb).contains(&k) {
                     let s = t0[(pad + k - c) as usize] + t1[(pad + k + c) as usize];
                     let rank = o * p.n_bins + k as u32;
                     if s > best.0 || (s == best.0 && rank < best.1) {
-                        best = (s, rank);
+                        *best = (s, rank);
                     }
                 }
             };
-            for &k in &self.touched[0] {
-                for m in k - 1..k + 2 {
-                    consider(m + c);
+            for side in sides {
+                // A bin with votes on the second side alone scores at most its largest
+                // triangle: once `best` beats that, or equals it from an earlier offset (a
+                // lower rank), only bins with votes on both sides can win, and the first
+                // side's scan has just visited every one of them.
+                let alone = if side == 0 { top0 } else { top1 };
+                if side == sides[1]
+                    && (best.0 > alone || (best.0 == alone && best.1 < o * p.n_bins))
+                {
+                    break;
                 }
-            }
-            for &k in &self.touched[1] {
-                for m in k - 1..k + 2 {
-                    consider(m - c);
+                let shift = if side == 0 { c } else { -c };
+                for &k in &self.touched[side] {
+                    for m in k - 1..k + 2 {
+                        consider(&mut best, m + shift);
+                    }
                 }
             }
         }
@@ -595,16 +714,20 @@ mod tests {
         };
         for round in 0..40 {
             let n = 50 + next(400) as usize;
-            let mut tq: Vec<i32> = (0..n).map(|_| next(8000) as i32).collect();
+            // Every other round dense enough for partner ranges past `LONG` (`Chunked`).
+            let span = if round % 2 == 0 { 8000 } else { 2000 };
+            let mut tq: Vec<i32> = (0..n).map(|_| next(span) as i32).collect();
             tq.sort_unstable();
-            // Exact multiples of the bin edges are the hard case for the float path.
+            // Exact multiples of the bin edges are the hard case for the float path; a narrow
+            // spread puts many partners at the edges of the chunks' range bands.
+            let spread = if round % 4 < 2 { 1 << 20 } else { 1 << 11 };
             let yq: Vec<i32> = tq
                 .iter()
                 .map(|&t| {
                     if next(3) == 0 {
                         5000 + t / 8
                     } else {
-                        next(1 << 20) as i32
+                        next(spread) as i32
                     }
                 })
                 .collect();
@@ -618,6 +741,7 @@ mod tests {
                 _pad: [0; 2],
             };
             let input = VoteInput::with_all_anchors(tq, yq, p.half, p.min_dt);
+            let chunked = Chunked::new(&input);
             let mut fast = FastAnchor::new(&p);
             let mut hist = vec![0; 2 * p.n_bins as usize];
             for a in 0..n {
@@ -628,13 +752,45 @@ mod tests {
                     fast.avx2 = avx2;
                     for scan in [Scan::Auto, Scan::Dense, Scan::Sparse] {
                         assert_eq!(
-                            fast.vote_with(&p, &input, a, scan),
+                            fast.vote_with(&p, &chunked, a, scan),
                             want,
                             "round {round}, anchor {a}, {scan:?}, AVX2 {avx2}, {p:?}"
                         );
                     }
                 }
                 fast.avx2 = avx2();
+            }
+        }
+    }
+
+    #[test]
+    fn a_track_at_the_steepest_velocity_in_the_bins_keeps_every_vote_in_whole_chunks() {
+        // (n_bins / 2) * bin_width = half: a slope of -1 quantum per time quantum lands every
+        // partner exactly on the lower edge of bin 0, and the partner furthest from the anchor
+        // in a chunk exactly on that chunk's band edge (`Chunked`). Three photons per time step
+        // (on the track, and above and below it), so each anchor's ranges span whole chunks.
+        let p = VoteParams {
+            n_bins: 64,
+            bin_width: 32,
+            half: 1024,
+            min_dt: 256,
+            max_curv: 2,
+            n_anchors: 0,
+            _pad: [0; 2],
+        };
+        let tq: Vec<i32> = (0..3000).map(|i| i / 3 * 4).collect();
+        let yq: Vec<i32> = (0..3000)
+            .map(|i| 10_000 - i / 3 * 4 + [0, 300, -300][i as usize % 3])
+            .collect();
+        let input = VoteInput::with_all_anchors(tq, yq, p.half, p.min_dt);
+        let chunked = Chunked::new(&input);
+        let mut fast = FastAnchor::new(&p);
+        let mut hist = vec![0; 2 * p.n_bins as usize];
+        for a in (0..3000).step_by(7) {
+            anchor_histograms(&p, &input, a, &mut hist);
+            let want = anchor_peak(&p, &hist);
+            for scan in [Scan::Dense, Scan::Sparse] {
+                assert_eq!(fast.vote_with(&p, &chunked, a, scan), want, "anchor {a}");
             }
         }
     }
