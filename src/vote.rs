@@ -233,14 +233,14 @@ impl VoteBackend for CpuVote {
 }
 
 /// A vote's input with its photons also in chunks of `CHUNK` consecutive indices, each chunk's
-/// photons sorted by range, with the chunk's time bounds. A partner votes inside the bins only if `|dy| * half <= (n_bins / 2) *
-/// bin_width * |dt|` (`vote_bin`), so within a chunk only the photons of a range band about the
-/// anchor can. Where one side of an anchor has `LONG` partners or more, the fast path visits
-/// the bands of the chunks they lie in alone (most partners of a long window lie far outside
-/// them) and gives the same histograms.
+/// photons sorted by range, with the chunk's time bounds. A partner votes inside the bins only
+/// if `|dy| * half <= (n_bins / 2) * bin_width * |dt|` (`vote_bin`), so within a chunk only the
+/// photons of a range band about the anchor can. Where one side of an anchor has `LONG`
+/// partners or more, the fast path visits the bands of the chunks they lie in alone (most
+/// partners of a long window lie far outside them) and gives the same histograms. The chunks
+/// are left empty where no anchor has such a side: nothing reads them then.
 pub struct Chunked<'a> {
     pub input: &'a VoteInput,
-    // Empty where no anchor has a side of `LONG` partners: nothing reads them then.
     /// Range, time and index of each chunk's photons, ascending range within each chunk.
     y: Vec<i32>,
     t: Vec<i32>,
