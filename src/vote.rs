@@ -241,7 +241,8 @@ impl VoteBackend for CpuVote {
 /// are left empty where no anchor has such a side: nothing reads them then.
 pub struct Chunked<'a> {
     pub input: &'a VoteInput,
-    /// Range, time and index of each chunk's photons, ascending range within each chunk.
+    /// Range, time and index of each chunk's photons, ascending range within each chunk (the
+    /// time copied beside the range, so that a band reads both in order).
     y: Vec<i32>,
     t: Vec<i32>,
     index: Vec<u32>,
@@ -256,11 +257,19 @@ const CHUNK: usize = 32;
 /// Partners on one side from which the chunks' bands pay: fewer are visited one by one.
 const LONG: usize = 2 * CHUNK;
 
+/// Whether a side's partner range `lo..hi` is voted by the chunks' bands.
+fn long(lo: u32, hi: u32) -> bool {
+    (hi - lo) as usize >= LONG
+}
+
 impl<'a> Chunked<'a> {
     pub fn new(input: &'a VoteInput) -> Chunked<'a> {
         use rayon::prelude::*;
-        let long = |r: &[u32; 4]| r[1] - r[0] >= LONG as u32 || r[3] - r[2] >= LONG as u32;
-        if !input.part.iter().any(long) {
+        if !input
+            .part
+            .iter()
+            .any(|r| long(r[0], r[1]) || long(r[2], r[3]))
+        {
             return Chunked {
                 input,
                 y: Vec::new(),
@@ -482,12 +491,12 @@ impl FastAnchor {
             // A short range one by one; a long one by the bands of the chunks it touches,
             // where in a chunk at an end of the range the photons outside it are passed over
             // by index.
-            let (lo, hi) = (lo as usize, hi as usize);
-            if hi - lo < LONG {
-                for j in lo..hi {
+            if !long(lo, hi) {
+                for j in lo as usize..hi as usize {
                     vote(input.tq[j], input.yq[j]);
                 }
             } else {
+                let (lo, hi) = (lo as usize, hi as usize);
                 for c in (lo / CHUNK * CHUNK..hi).step_by(CHUNK) {
                     let (b, end) = (c / CHUNK, (c + CHUNK).min(input.yq.len()));
                     // The range's partners lie at most `half` away.
