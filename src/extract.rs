@@ -346,11 +346,17 @@ fn grow(pass: &Pass, seed: &[usize], w: f64, cfg: &Config) -> Option<(Vec<usize>
         );
         let (mut cand, mut res, mut scale) = (Vec::new(), Vec::new(), Vec::new());
         for i in lo..hi {
-            let seg = fit.segment(pass.t[i]);
+            let (t, poly) = (pass.t[i], &fit.segment(pass.t[i]).fit.poly);
+            let raw = pass.r[i] - poly.eval(t);
+            // Most photons are noise far off the track, beyond any leverage's reach (the
+            // margin covers the rounding): only the others need their own.
+            if raw.abs() > 6.0 * sigma * (1.0 + 1e-9) * (1.0 + poly.leverage_bound(t)).sqrt() {
+                continue;
+            }
             // Beyond the fitted span the prediction is less certain: judge the residual in
             // units of the prediction's own spread, so the track can grow into it.
-            let widen = (1.0 + seg.fit.poly.leverage(pass.t[i])).sqrt();
-            let e = (pass.r[i] - seg.fit.poly.eval(pass.t[i])) / widen;
+            let widen = (1.0 + poly.leverage(t)).sqrt();
+            let e = raw / widen;
             if e.abs() <= 6.0 * sigma {
                 cand.push(i);
                 res.push(e);

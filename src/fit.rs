@@ -22,6 +22,8 @@ pub struct Poly {
     pub c: Vec<f64>,
     /// (X^T W X)^-1, row-major, `c.len()^2` entries.
     pub cov: Vec<f64>,
+    /// The sum of `cov`'s magnitudes, for [`Poly::leverage_bound`].
+    pub cov_abs: f64,
     pub squared: bool,
 }
 
@@ -71,6 +73,19 @@ impl Poly {
             }
         }
         v.max(0.0) * slope * slope
+    }
+
+    /// An upper bound on [`Poly::leverage`] at `t`, a few products: with `m = max(1, |x|)`
+    /// every `|x^i| <= m^i`, so the quadratic form is at most `cov_abs * m^(2 (n - 1))`. A
+    /// residual beyond what this bound could excuse need not have its leverage computed.
+    pub fn leverage_bound(&self, t: f64) -> f64 {
+        let slope = 1.0 / self.stretch(self.u(t));
+        let m = ((t - self.t0) / self.scale).abs().max(1.0);
+        let mut v = self.cov_abs;
+        for _ in 1..self.c.len() {
+            v *= m * m;
+        }
+        v * slope * slope
     }
 
     /// Coefficients of `R(t) = sum a_i (t - t0)^i` in SI units; the range model only (the
@@ -179,6 +194,7 @@ pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize, squared: bo
         r0,
         c: c.iter().copied().collect(),
         cov: inv.transpose().iter().copied().collect(),
+        cov_abs: inv.iter().map(|v| v.abs()).sum(),
         squared,
     };
     let rss = (0..n)
@@ -576,6 +592,34 @@ mod tests {
             ..Model::upto(3)
         };
         assert!(!fit_bic(&t, &r, None, model).unwrap().poly.squared);
+    }
+
+    #[test]
+    fn the_leverage_bound_holds_inside_and_far_beyond_the_span() {
+        // A LEO-like pass: the squared model's slope and degrees up to five, weighted.
+        let (t, r) = sampled(300, 0.1, 0.01, |x| 1.2e6 + 6e3 * x + 40.0 * x * x);
+        let w: Vec<f64> = (0..t.len()).map(|k| 0.5 + (k % 7) as f64 / 7.0).collect();
+        for deg in 0..=5 {
+            for squared in [false, true] {
+                let p = fit_poly(&t, &r, Some(&w), deg, squared).unwrap().poly;
+                let mut inside: f64 = 0.0;
+                for k in -600..=900 {
+                    let x = k as f64 * 0.1;
+                    let (lev, bound) = (p.leverage(x), p.leverage_bound(x));
+                    assert!(
+                        lev <= bound,
+                        "degree {deg} squared {squared} at {x}: {lev} > {bound}"
+                    );
+                    if (0.0..=29.9).contains(&x) {
+                        inside = inside.max(bound);
+                    }
+                }
+                // Worth it: inside the span the band it passes is at most 1.3 times the exact
+                // one up to the cubic (the range model's highest; 1.22 here), 5 beyond (4.5).
+                let most = if deg <= 3 { 1.3 } else { 5.0 };
+                assert!((1.0 + inside).sqrt() < most, "degree {deg}: {inside}");
+            }
+        }
     }
 
     #[test]
