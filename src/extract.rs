@@ -665,7 +665,6 @@ fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) 
     let mut changed = false;
     for entry in found.iter_mut() {
         let sigma = entry.1.sigma.max(cfg.jitter);
-        let mut best = in_band(pass, &entry.1, cfg);
         // A piecewise fit can jump onto noise past a segment boundary; one curve through all
         // the track's photons follows their majority, the target.
         let whole = {
@@ -679,29 +678,39 @@ fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) 
                 }],
             })
         };
-        // The track's own fit as refinement leaves it (the wider band starts from the better
-        // of the first regrowth), then the whole curve.
-        for (own, wide) in [
-            (true, 12.0 * sigma),
-            (true, 24.0 * sigma),
-            (false, 12.0 * sigma),
-        ] {
-            let Some(fit) = (if own {
-                Some(&entry.1.fit)
-            } else {
-                whole.as_ref()
-            }) else {
-                continue;
-            };
+        let regrown = |fit: &Piecewise, wide: f64| {
             let seed: Vec<usize> = (0..pass.len())
                 .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= wide)
                 .collect();
-            if let Some(regrown) = grow(pass, &seed, w, cfg) {
-                let n = in_band(pass, &regrown.1, cfg);
-                if n > best {
-                    (best, *entry, changed) = (n, regrown, true);
+            grow(pass, &seed, w, cfg).map(|r| (in_band(pass, &r.1, cfg), r))
+        };
+        // The track's own fit as refinement leaves it (the wider band starts from the better
+        // of the first regrowth), and beside them, as it depends on neither, the whole curve.
+        let ((best, mut better), whole) = rayon::join(
+            || {
+                let mut best = (in_band(pass, &entry.1, cfg), None);
+                for wide in [12.0 * sigma, 24.0 * sigma] {
+                    let fit = best
+                        .1
+                        .as_ref()
+                        .map_or(&entry.1.fit, |r: &(_, Track)| &r.1.fit);
+                    if let Some((n, r)) = regrown(fit, wide) {
+                        if n > best.0 {
+                            best = (n, Some(r));
+                        }
+                    }
                 }
+                best
+            },
+            || whole.as_ref().and_then(|fit| regrown(fit, 12.0 * sigma)),
+        );
+        if let Some((n, r)) = whole {
+            if n > best {
+                better = Some(r);
             }
+        }
+        if let Some(r) = better {
+            (*entry, changed) = (r, true);
         }
     }
     changed
