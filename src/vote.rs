@@ -326,8 +326,8 @@ impl<'a> Chunked<'a> {
 /// neighbours are visited (a bin with votes on one side alone cannot win there).
 /// Dense, where most may: the votes go in without that bookkeeping (whose branch on a bin's
 /// first vote the processor cannot predict), one out of range into a spare bin, and the
-/// triangles, the scan (a sum and a maximum the compiler vectorises, then the first bin
-/// reaching it) and the reset cover every bin. Either way the scan visits curvature offsets in
+/// triangles, the scan (a sum and a maximum the compiler vectorises, then, at the best offset
+/// alone, the first bin reaching it) and the reset cover every bin. Either way the scan visits curvature offsets in
 /// rank order and keeps the smallest rank among equal scores.
 pub struct FastAnchor {
     /// Votes per side, `n_bins` and a spare bin for the dense path's votes out of range; zero
@@ -568,24 +568,37 @@ impl FastAnchor {
         // scalar loop; over values it is `vpmaxud`.
         let largest = |t: &[u32]| t.iter().fold(0, |m, &x| m.max(x));
         let bound = largest(t0) + largest(t1);
-        let mut best = (0u32, 0u32);
+        let sides = |o: u32| {
+            let c = VoteParams::offset(o);
+            (
+                &t0[(pad as i32 - c) as usize..][..nb],
+                &t1[(pad as i32 + c) as usize..][..nb],
+            )
+        };
+        // The best score and the first offset that reaches it; its bin is looked for once,
+        // after the scan, not at every offset that improves on the ones before.
+        let mut best = (0u32, None);
         for o in 0..=2 * p.max_curv {
             if best.0 == bound {
                 break;
             }
-            let c = VoteParams::offset(o);
-            let before = &t0[(pad as i32 - c) as usize..][..nb];
-            let after = &t1[(pad as i32 + c) as usize..][..nb];
+            let (before, after) = sides(o);
             let sum = |k: usize| before[k] + after[k];
             let top = (0..nb).map(sum).max().unwrap_or(0);
             if top > best.0 {
-                best = (
-                    top,
-                    o * p.n_bins + Self::first_equal(before, after, top) as u32,
-                );
+                best = (top, Some(o));
             }
         }
-        best
+        match best {
+            (top, Some(o)) => {
+                let (before, after) = sides(o);
+                (
+                    top,
+                    o * p.n_bins + Self::first_equal(before, after, top) as u32,
+                )
+            }
+            (_, None) => (0, 0),
+        }
     }
 
     /// The first `k` with `before[k] + after[k] == top` (0 if none): eight bins at a time, the
