@@ -327,8 +327,8 @@ impl<'a> Chunked<'a> {
 /// Dense, where most may: the votes go in without that bookkeeping (whose branch on a bin's
 /// first vote the processor cannot predict), one out of range into a spare bin, and the
 /// triangles, the scan (a sum and a maximum the compiler vectorises, then, at the best offset
-/// alone, the first bin reaching it) and the reset cover every bin. Either way the scan visits curvature offsets in
-/// rank order and keeps the smallest rank among equal scores.
+/// alone, the first bin reaching it) and the reset cover every bin. Either way the scan visits
+/// curvature offsets in rank order and keeps the smallest rank among equal scores.
 pub struct FastAnchor {
     /// Votes per side, `n_bins` and a spare bin for the dense path's votes out of range; zero
     /// between anchors.
