@@ -7,7 +7,7 @@
 //! `track-before-detect` times that search alone, `faint scene` the whole extract where only it
 //! finds the target.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use criterion::{criterion_group, BenchmarkId, Criterion, Throughput};
 
 use vbspc::extract::Config;
 use vbspc::gpu::{Gpu, GpuVote};
@@ -162,4 +162,10 @@ criterion_group!(
     noise_scene,
     two_targets
 );
-criterion_main!(benches);
+// `criterion_main!` with the CLI's headless fix first: lavapipe's Wayland probe would print
+// two error lines into the report.
+fn main() {
+    vbspc::gpu::quiet_headless_vulkan();
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -2,7 +2,7 @@
 //! inputs, beside a plain single-threaded loop over the same pairs as the yardstick.
 //! `cargo bench --bench vote`; the GPU rows appear when an adapter exists.
 
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{criterion_group, Criterion, Throughput};
 
 use vbspc::gpu::GpuVote;
 use vbspc::vote::{anchor_histograms, anchor_peak, CpuVote, VoteBackend, VoteInput, VoteParams};
@@ -74,4 +74,10 @@ fn bench(c: &mut Criterion) {
 }
 
 criterion_group!(benches, bench);
-criterion_main!(benches);
+// `criterion_main!` with the CLI's headless fix first: lavapipe's Wayland probe would print
+// two error lines into the report.
+fn main() {
+    vbspc::gpu::quiet_headless_vulkan();
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -18,6 +18,17 @@ use wgpu::util::DeviceExt;
 use crate::error::{Error, Result};
 use crate::vote::{VoteBackend, VoteInput, VoteOutput, VoteParams};
 
+/// Mesa's software Vulkan (lavapipe) asks Wayland for a display, and without `XDG_RUNTIME_DIR`
+/// (a headless machine) Wayland prints "error: XDG_RUNTIME_DIR is invalid or not set" twice,
+/// though nothing is wrong. Any absolute directory quiets it: where none is set, the temporary
+/// one (no Wayland socket lies there). Called first in a `main` (the CLI's, the benches'), before
+/// any thread exists to read the environment.
+pub fn quiet_headless_vulkan() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
+}
+
 /// The vote shader's source, also validated by naga in a test that needs no GPU.
 pub const VOTE_WGSL: &str = include_str!("../shaders/vote.wgsl");
 

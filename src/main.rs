@@ -385,24 +385,13 @@ fn notice(m: &str) {
 }
 
 fn main() -> ExitCode {
-    quiet_headless_vulkan();
+    vbspc::gpu::quiet_headless_vulkan();
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(2)
         }
-    }
-}
-
-/// Mesa's software Vulkan (lavapipe) asks Wayland for a display, and without `XDG_RUNTIME_DIR`
-/// (a headless machine) Wayland prints "error: XDG_RUNTIME_DIR is invalid or not set" twice,
-/// though nothing is wrong. Any absolute directory quiets it: where none is set, the temporary
-/// one (no Wayland socket lies there). Called first, before any thread exists to read the
-/// environment.
-fn quiet_headless_vulkan() {
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
     }
 }
 
