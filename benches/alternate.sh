@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Two builds of vbspc on the same input, alternated run by run (A, B, A, B, ...), so that the
-# host's drift over minutes falls on both alike: prints each build's wall-clock seconds and vote
-# stage (`extract --timings`) and the median per-round ratio B / A of each. Without INPUT the
+# host's drift over minutes falls on both alike: prints each build's wall-clock seconds and the
+# median of every `extract --timings` stage, and the median per-round ratio B / A of each. Without INPUT the
 # issue's scene is simulated by A: the `night` preset's fields for 60 s at P_s 1 % (60 396
 # photons). Extra flags go to both extracts (default `--backend cpu`).
 # Usage: benches/alternate.sh A_BIN B_BIN [ROUNDS] [INPUT] [extract flags...]
@@ -35,21 +35,26 @@ fi
 for r in $(seq "$rounds"); do
   for bin in "$a" "$b"; do
     start=$(date +%s.%N)
-    vote=$("$bin" extract "$input" -o "$tmp/labels.csv" --timings "${flags[@]}" 2>&1 |
-      awk '$1 == "vote" { print $2 }')
-    printf '%s %s ' "$(python3 -c "import sys; print(float(sys.argv[2]) - float(sys.argv[1]))" "$start" "$(date +%s.%N)")" "$vote"
+    "$bin" extract "$input" -o "$tmp/labels.csv" --timings "${flags[@]}" >"$tmp/out" 2>&1
+    # One line a run: the wall-clock seconds, then each `--timings` stage as name=ms.
+    printf '%s' "$(python3 -c "import sys; print(float(sys.argv[2]) - float(sys.argv[1]))" "$start" "$(date +%s.%N)")"
+    awk '$3 == "ms" { printf " %s=%s", $1, $2 }' "$tmp/out"
+    echo
   done
-  echo
-done >"$tmp/rounds"
-python3 - "$tmp/rounds" <<'PY'
+done >"$tmp/runs"
+python3 - "$tmp/runs" <<'PY'
 import statistics as st, sys
-rows = [list(map(float, l.split())) for l in open(sys.argv[1])]
-for k, name in [(0, "A"), (2, "B")]:
-    w = [r[k] for r in rows]
-    print(f"{name}: whole process {min(w):.3f}-{max(w):.3f} s (median {st.median(w):.3f}), "
-          f"vote stage median {st.median(r[k + 1] for r in rows):.0f} ms")
-ratio = lambda k: [r[k + 2] / r[k] for r in rows]
-print(f"median per-round ratio B/A over {len(rows)} rounds: whole process "
-      f"{st.median(ratio(0)):.3f} ({min(ratio(0)):.3f} to {max(ratio(0)):.3f}), "
-      f"vote stage {st.median(ratio(1)):.3f}")
+runs = [l.split() for l in open(sys.argv[1])]
+runs = [(float(r[0]), dict((k, float(v)) for k, v in (f.split("=") for f in r[1:]))) for r in runs]
+a, b = runs[0::2], runs[1::2]
+stages = [k for k in a[0][1] if all(k in r[1] for r in runs)]
+for name, side in [("A", a), ("B", b)]:
+    w = [r[0] for r in side]
+    print(f"{name}: whole process {min(w):.3f}-{max(w):.3f} s (median {st.median(w):.3f}); stage medians "
+          + ", ".join(f"{k} {st.median(r[1][k] for r in side):.0f} ms" for k in stages))
+ratio = lambda f: [f(y) / f(x) for x, y in zip(a, b)]
+whole = ratio(lambda r: r[0])
+print(f"median per-round ratio B/A over {len(a)} rounds: whole process "
+      f"{st.median(whole):.3f} ({min(whole):.3f} to {max(whole):.3f}), "
+      + ", ".join(f"{k} {st.median(ratio(lambda r: r[1][k])):.3f}" for k in stages))
 PY
