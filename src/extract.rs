@@ -499,17 +499,15 @@ fn significant(pass: &Pass, fit: &Piecewise, stronger: &[&Track], cfg: &Config) 
 /// band): `-ln P` of so many noise photons, less the log of the distinct polynomials of its
 /// degree, segment by segment, that the gate holds at the band's resolution.
 fn surprise(pass: &Pass, fit: &Piecewise, stronger: &[&Track], cfg: &Config) -> f64 {
-    let half = 2.0 * cfg.jitter;
-    let (a, b) = fit.span();
     let n = in_band_beside(pass, fit, stronger, cfg);
-    let mu = pass.rho * 2.0 * half * pass.pulses_in(a, b);
+    let mu = chance_in_band(pass, fit.span(), cfg);
     let degree = fit
         .segments
         .iter()
         .map(|s| s.fit.poly.degree())
         .max()
         .unwrap_or(0);
-    let cells = ((pass.y_hi - pass.y_lo) / (2.0 * half)).max(2.0);
+    let cells = ((pass.y_hi - pass.y_lo) / (4.0 * cfg.jitter)).max(2.0);
     // The search tried every velocity and acceleration, whatever degree its find was fitted
     // with: a flat chance alignment is no cheaper than a curved one.
     let ln_shapes = (degree.max(2) as f64 + 1.0) * cells.ln() * fit.segments.len() as f64;
@@ -638,10 +636,18 @@ fn adopt_search(
     !seed.is_empty() && adopt(pass, vec![seed], w, cfg, found, None)
 }
 
-/// Photons within the fixed significance band (two jitters) of a track's fit over its span:
-/// how well a trajectory explains the data, comparable between two candidates.
-fn in_band(pass: &Pass, track: &Track, cfg: &Config) -> usize {
-    in_band_beside(pass, &track.fit, &[], cfg)
+/// How well a trajectory explains the data, comparable between two candidates: the photons
+/// within the fixed significance band (two jitters) of its fit over its span, less those chance
+/// puts there. A raw count favours the longer of two curves, whose band holds more noise: a
+/// curve that follows the target for part of the pass and runs on over noise beat the target's
+/// own track beside it (the acceptance generator's -25 dB fast cubic, seed 2003).
+fn explained(pass: &Pass, track: &Track, cfg: &Config) -> f64 {
+    in_band_beside(pass, &track.fit, &[], cfg) as f64 - chance_in_band(pass, track.fit.span(), cfg)
+}
+
+/// The noise photons expected in the significance band over `[a, b]`.
+fn chance_in_band(pass: &Pass, (a, b): (f64, f64), cfg: &Config) -> f64 {
+    pass.rho * 4.0 * cfg.jitter * pass.pulses_in(a, b)
 }
 
 /// The photons in a fit's significance band that no `other` track's band holds.
@@ -682,13 +688,13 @@ fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) 
             let seed: Vec<usize> = (0..pass.len())
                 .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= wide)
                 .collect();
-            grow(pass, &seed, w, cfg).map(|r| (in_band(pass, &r.1, cfg), r))
+            grow(pass, &seed, w, cfg).map(|r| (explained(pass, &r.1, cfg), r))
         };
         // The track's own fit as refinement leaves it (the wider band starts from the better
         // of the first regrowth), and beside them, as it depends on neither, the whole curve.
         let ((best, mut better), whole) = rayon::join(
             || {
-                let mut best = (in_band(pass, &entry.1, cfg), None);
+                let mut best = (explained(pass, &entry.1, cfg), None);
                 for wide in [12.0 * sigma, 24.0 * sigma] {
                     let fit = best
                         .1
@@ -747,7 +753,7 @@ fn contest(
         return nulls.is_some() && adopt(pass, vec![seed], w, cfg, found, nulls);
     }
     if let Some(regrown) = grow(pass, &seed, w, cfg) {
-        if in_band(pass, &regrown.1, cfg) > in_band(pass, &found[k].1, cfg) {
+        if explained(pass, &regrown.1, cfg) > explained(pass, &found[k].1, cfg) {
             found[k] = regrown;
         }
     }
@@ -783,9 +789,9 @@ fn settle(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cfg: &Confi
 ///
 /// Says whether a track was cut.
 fn prune(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) -> bool {
-    let strength: Vec<usize> = found.iter().map(|(_, t)| in_band(pass, t, cfg)).collect();
+    let strength: Vec<f64> = found.iter().map(|(_, t)| explained(pass, t, cfg)).collect();
     let mut order: Vec<usize> = (0..found.len()).collect();
-    order.sort_by(|&a, &b| strength[b].cmp(&strength[a]).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| strength[b].total_cmp(&strength[a]).then(a.cmp(&b)));
     let mut keep: Vec<usize> = Vec::new();
     let mut cut = false;
     for &k in &order {
@@ -1260,6 +1266,48 @@ pub(crate) mod tests {
         prune(&pass, &mut found, &cfg);
         assert_eq!(found.len(), 1);
         assert_eq!(found[0].1.fit.eval(a), start);
+    }
+
+    #[test]
+    fn a_curve_that_runs_on_over_noise_explains_less_than_the_target_it_left() {
+        // 100 s at 50 Hz, ten noise photons a pulse in a 5 m gate, a target over the first
+        // 10 s alone (P_s 0.5). The target's track against a curve that follows it for 2 s
+        // and then runs a metre off it to the end: the curve's band holds more photons, all
+        // but a few of them chance's, and explains fewer.
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let truth = |t: f64| 2.0 + 0.02 * t;
+        let mut photons = Photons::default();
+        for k in 0..5000 {
+            let t = k as f64 / 50.0;
+            for _ in 0..10 {
+                photons.push(t, rng.gen_range(0.0..5.0));
+            }
+            if t <= 10.0 && rng.gen_bool(0.5) {
+                photons.push(
+                    t,
+                    truth(t) + 0.01 * rng.sample::<f64, _>(rand_distr::StandardNormal),
+                );
+            }
+        }
+        let pass = Pass::new(&photons).unwrap();
+        let cfg = Config::default();
+        let line = |(a, b): (f64, f64), off: f64| {
+            curve(
+                (0..3).map(|k| a + k as f64).map(|t| (t, truth(t) + off)),
+                (a, b),
+            )
+        };
+        let target = track(line((0.0, 10.0), 0.0));
+        let mut fit = line((0.0, 2.0), 0.0);
+        fit.segments.extend(line((2.0, 99.98), -0.8).segments);
+        let runs_on = track(fit);
+        let count = |t: &Track| in_band_beside(&pass, &t.fit, &[], &cfg);
+        assert!(count(&runs_on) > count(&target) + 100);
+        let (ours, its) = (
+            explained(&pass, &target, &cfg),
+            explained(&pass, &runs_on, &cfg),
+        );
+        assert!(ours > its + 100.0, "{ours} against {its}");
     }
 
     #[test]
