@@ -568,7 +568,8 @@ impl FastAnchor {
         // scalar loop; over values it is `vpmaxud`.
         let largest = |t: &[u32]| t.iter().fold(0, |m, &x| m.max(x));
         let bound = largest(t0) + largest(t1);
-        let sides = |o: u32| {
+        // The two sides' triangles as bin `k` reads them at offset order `o`.
+        let shifted = |o: u32| {
             let c = VoteParams::offset(o);
             (
                 &t0[(pad as i32 - c) as usize..][..nb],
@@ -582,7 +583,7 @@ impl FastAnchor {
             if best.0 == bound {
                 break;
             }
-            let (before, after) = sides(o);
+            let (before, after) = shifted(o);
             let sum = |k: usize| before[k] + after[k];
             let top = (0..nb).map(sum).max().unwrap_or(0);
             if top > best.0 {
@@ -591,7 +592,7 @@ impl FastAnchor {
         }
         match best {
             (top, Some(o)) => {
-                let (before, after) = sides(o);
+                let (before, after) = shifted(o);
                 (
                     top,
                     o * p.n_bins + Self::first_equal(before, after, top) as u32,
