@@ -507,7 +507,7 @@ fn surprise(pass: &Pass, fit: &Piecewise, stronger: &[&Track], cfg: &Config) -> 
         .map(|s| s.fit.poly.degree())
         .max()
         .unwrap_or(0);
-    let cells = ((pass.y_hi - pass.y_lo) / (4.0 * cfg.jitter)).max(2.0);
+    let cells = ((pass.y_hi - pass.y_lo) / (2.0 * band_half(cfg))).max(2.0);
     // The search tried every velocity and acceleration, whatever degree its find was fitted
     // with: a flat chance alignment is no cheaper than a curved one.
     let ln_shapes = (degree.max(2) as f64 + 1.0) * cells.ln() * fit.segments.len() as f64;
@@ -647,14 +647,20 @@ fn explained(pass: &Pass, track: &Track, cfg: &Config) -> f64 {
 
 /// The noise photons expected in the significance band over `[a, b]`.
 fn chance_in_band(pass: &Pass, (a, b): (f64, f64), cfg: &Config) -> f64 {
-    pass.rho * 4.0 * cfg.jitter * pass.pulses_in(a, b)
+    pass.rho * 2.0 * band_half(cfg) * pass.pulses_in(a, b)
+}
+
+/// Half the width of the significance band: two jitters, fixed, the same for every candidate
+/// (`significant`: a band fitted to the chosen photons would shrink onto chance alignments).
+fn band_half(cfg: &Config) -> f64 {
+    2.0 * cfg.jitter
 }
 
 /// The photons in a fit's significance band that no `other` track's band holds.
 fn in_band_beside(pass: &Pass, fit: &Piecewise, others: &[&Track], cfg: &Config) -> usize {
     let on = |fit: &Piecewise, i: usize| {
         let (a, b) = fit.span();
-        (a..=b).contains(&pass.t[i]) && (pass.r[i] - fit.eval(pass.t[i])).abs() <= 2.0 * cfg.jitter
+        (a..=b).contains(&pass.t[i]) && (pass.r[i] - fit.eval(pass.t[i])).abs() <= band_half(cfg)
     };
     pass.within(fit.span())
         .filter(|&i| on(fit, i) && !others.iter().any(|o| on(&o.fit, i)))
@@ -800,7 +806,7 @@ fn prune(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) -> boo
         let twice = stronger.iter().any(|other| {
             let on = members
                 .iter()
-                .filter(|&&i| (pass.r[i] - other.fit.eval(pass.t[i])).abs() <= 2.0 * cfg.jitter)
+                .filter(|&&i| (pass.r[i] - other.fit.eval(pass.t[i])).abs() <= band_half(cfg))
                 .count();
             2 * on > members.len()
         });
