@@ -492,13 +492,15 @@ fn significant(pass: &Pass, fit: &Piecewise, stronger: &[&Track], cfg: &Config) 
     // its length fit in the pass.
     let (first, last) = (pass.t[0], pass.t[pass.len() - 1]);
     let placements = (pass.pulses_in(first, last) / pass.pulses_in(a, b)).max(1.0);
-    surprise(pass, fit, stronger, cfg) > placements.ln() - cfg.false_alarm.ln()
+    surprise(pass, fit, stronger, cfg, false) > placements.ln() - cfg.false_alarm.ln()
 }
 
 /// How far beyond chance a fit's band holds its photons (those of no `stronger` track's
 /// band): `-ln P` of so many noise photons, less the log of the distinct polynomials of its
-/// degree, segment by segment, that the gate holds at the band's resolution.
-fn surprise(pass: &Pass, fit: &Piecewise, stronger: &[&Track], cfg: &Config) -> f64 {
+/// degree, segment by segment, that the gate holds at the band's resolution. A segment that
+/// continues the one before it (`continues`; the first where `placed`, by a neighbour outside
+/// the fit) had its range and velocity there set by it: only its higher terms were free.
+fn surprise(pass: &Pass, fit: &Piecewise, stronger: &[&Track], cfg: &Config, placed: bool) -> f64 {
     let n = in_band_beside(pass, fit, stronger, cfg);
     let mu = chance_in_band(pass, fit.span(), cfg);
     let degree = fit
@@ -507,11 +509,39 @@ fn surprise(pass: &Pass, fit: &Piecewise, stronger: &[&Track], cfg: &Config) -> 
         .map(|s| s.fit.poly.degree())
         .max()
         .unwrap_or(0);
-    let cells = ((pass.y_hi - pass.y_lo) / (2.0 * band_half(cfg))).max(2.0);
+    let cell = 2.0 * band_half(cfg);
+    let cells = ((pass.y_hi - pass.y_lo) / cell).max(2.0);
     // The search tried every velocity and acceleration, whatever degree its find was fitted
     // with: a flat chance alignment is no cheaper than a curved one.
-    let ln_shapes = (degree.max(2) as f64 + 1.0) * cells.ln() * fit.segments.len() as f64;
-    -ln_poisson_tail(n as u64, mu) - ln_shapes
+    let terms = degree.max(2) as f64 + 1.0;
+    let free: f64 = (fit.segments.iter().enumerate())
+        .map(|(k, s)| match k {
+            0 if placed => terms - 2.0,
+            0 => terms,
+            _ if continues(s, &fit.segments[k - 1], cell) => terms - 2.0,
+            _ => terms,
+        })
+        .sum();
+    -ln_poisson_tail(n as u64, mu) - free * cells.ln()
+}
+
+/// Whether segment `s` continues its neighbour `by` at the band's resolution `cell`: where
+/// they meet, their ranges differ by at most a cell, and their velocities by at most a cell
+/// over `s`'s length. The halves of a piecewise fit often do not: kinked, or one on noise.
+fn continues(s: &Segment, by: &Segment, cell: f64) -> bool {
+    let (early, late) = if by.t_start < s.t_start {
+        (by, s)
+    } else {
+        (s, by)
+    };
+    let at = 0.5 * (early.t_end + late.t_start);
+    let len = s.t_end - s.t_start;
+    let gap = |t: f64| s.fit.poly.eval(t) - by.fit.poly.eval(t);
+    // Central differences of the gap over a twentieth of the segment: its polynomials' third
+    // derivatives are far too small there to matter at a cell.
+    let h = 0.05 * len.max(1e-3);
+    let dv = (gap(at + h) - gap(at - h)) / (2.0 * h);
+    gap(at).abs() <= cell && dv.abs() * len <= cell
 }
 
 /// RMS residual of a fit over its own photons.
@@ -840,7 +870,8 @@ fn prune(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) -> boo
 /// A piecewise fit without the end segments that chance explains, if it has any: each one's
 /// band, beside the `stronger` tracks, holds no more photons than noise puts about some
 /// polynomial of its degree in the gate with probability `false_alarm` (no trials for its
-/// place in time: the rest of the track placed it).
+/// place in time: the rest of the track placed it; nor for its range and velocity, where it
+/// continues its neighbour).
 fn without_chance_ends(
     pass: &Pass,
     fit: &Piecewise,
@@ -848,16 +879,19 @@ fn without_chance_ends(
     cfg: &Config,
 ) -> Option<Piecewise> {
     let mut segments = fit.segments.clone();
-    let chance = |s: &Segment| {
+    let cell = 2.0 * band_half(cfg);
+    let chance = |s: &Segment, by: &Segment| {
         let alone = Piecewise {
             segments: vec![s.clone()],
         };
-        surprise(pass, &alone, stronger, cfg) <= -cfg.false_alarm.ln()
+        let placed = continues(s, by, cell);
+        surprise(pass, &alone, stronger, cfg, placed) <= -cfg.false_alarm.ln()
     };
-    while segments.len() > 1 && chance(&segments[segments.len() - 1]) {
+    while segments.len() > 1 && chance(&segments[segments.len() - 1], &segments[segments.len() - 2])
+    {
         segments.pop();
     }
-    while segments.len() > 1 && chance(&segments[0]) {
+    while segments.len() > 1 && chance(&segments[0], &segments[1]) {
         segments.remove(0);
     }
     (segments.len() < fit.segments.len()).then_some(Piecewise { segments })
@@ -1221,6 +1255,67 @@ pub(crate) mod tests {
         assert_eq!(kept.fit.segments.len(), 1);
         assert_eq!(kept.fit.span(), (a, mid));
         assert!(members.iter().all(|&i| pass.t[i] <= mid));
+    }
+
+    #[test]
+    fn an_end_segment_that_continues_its_neighbour_pays_for_its_higher_terms_alone() {
+        // The Table 1 target in two segments, the second half's signal photons thinned until
+        // that half, judged alone, passes only with its range and velocity set by the first:
+        // it continues the first, so it is kept. Tilted by a few cells over its length, or
+        // shifted by two, it would not continue it.
+        let sim = simulate(&Scenario::preset("table1").unwrap());
+        let cfg = Config::default();
+        let cell = 2.0 * band_half(&cfg);
+        let t = &sim.photons.t;
+        let (a, b) = (
+            t.iter().copied().fold(f64::MAX, f64::min),
+            t.iter().copied().fold(f64::MIN, f64::max),
+        );
+        let mid = 0.5 * (a + b);
+        let thinned = |q: usize| {
+            let (mut photons, mut truth, mut late) = (Photons::default(), Vec::new(), 0);
+            for ((&t, &r), &k) in t.iter().zip(&sim.photons.range).zip(&sim.truth) {
+                if k != 0 && t >= mid {
+                    late += 1;
+                    if late % q != 0 {
+                        continue;
+                    }
+                }
+                photons.push(t, r);
+                truth.push(k);
+            }
+            (Pass::new(&photons).unwrap(), truth)
+        };
+        let split = |pass: &Pass, truth: &[u32], tilt: f64, shift: f64| {
+            let signal = |lo: f64, hi: f64| -> Vec<(f64, f64)> {
+                (0..pass.len())
+                    .filter(|&i| truth[pass.idx[i] as usize] != 0 && (lo..hi).contains(&pass.t[i]))
+                    .map(|i| (pass.t[i], pass.r[i]))
+                    .collect()
+            };
+            let late = signal(mid, b + 1.0).into_iter();
+            let late = late.map(|(t, r)| (t, r + shift + tilt * (t - mid)));
+            let mut fit = curve(signal(a, mid).into_iter(), (a, mid));
+            fit.segments.extend(curve(late, (mid, b)).segments);
+            fit
+        };
+        let decided = (1..=60).find_map(|q| {
+            let (pass, truth) = thinned(q);
+            let fit = split(&pass, &truth, 0.0, 0.0);
+            let end = Piecewise {
+                segments: vec![fit.segments[1].clone()],
+            };
+            let passes = |placed| surprise(&pass, &end, &[], &cfg, placed) > -cfg.false_alarm.ln();
+            (passes(true) && !passes(false)).then_some((pass, truth, fit))
+        });
+        let (pass, truth, fit) = decided.expect("a thinning that only a continuation passes");
+        assert!(continues(&fit.segments[1], &fit.segments[0], cell));
+        assert!(without_chance_ends(&pass, &fit, &[], &cfg).is_none());
+        let tilt = 3.0 * cell / (b - mid);
+        for (tilt, shift) in [(tilt, 0.0), (-tilt, 0.0), (0.0, 2.0 * cell)] {
+            let moved = split(&pass, &truth, tilt, shift);
+            assert!(!continues(&moved.segments[1], &moved.segments[0], cell));
+        }
     }
 
     #[test]
