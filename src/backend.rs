@@ -1,6 +1,8 @@
 //! Choosing where the votes run: `auto` takes a GPU adapter when there is one and falls back to
 //! the CPU with a notice, at start-up or at the first GPU error; `gpu` insists, so its errors
-//! stop the run.
+//! stop the run. For a run's votes `auto` also passes over a software adapter that nobody named
+//! (lavapipe, where Mesa's Vulkan driver is installed and no GPU is): on the same cores it is
+//! far slower than the CPU backend, with the same votes.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -57,7 +59,8 @@ pub fn select_hough(
 }
 
 /// The device for `choice`: none for `cpu`, required for `gpu`, and for `auto` the adapter if
-/// there is one (else a notice, and the CPU).
+/// there is one (else a notice, and the CPU), even a software one: `bench` and `compare`, which
+/// time the backends against each other, take it as they find it.
 pub fn gpu_for(choice: Choice, adapter: Option<&str>, notice: fn(&str)) -> Result<Option<Gpu>> {
     match choice {
         Choice::Cpu => Ok(None),
@@ -78,6 +81,14 @@ fn open<T>(
     let auto = choice == Choice::Auto;
     match gpu_for(choice, adapter, notice)? {
         None => Ok(cpu()),
+        Some(g) if auto && g.software_by_default() => {
+            notice(&format!(
+                "notice: the GPU adapter '{}' renders in software, slower than the CPU \
+                 backend; running on the CPU backend (--backend gpu or --adapter NAME runs it)",
+                g.adapter().name
+            ));
+            Ok(cpu())
+        }
         Some(g) => match gpu(g, auto) {
             Err(e) if auto => {
                 notice(&format!("notice: {e}; running on the CPU backend"));

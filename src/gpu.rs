@@ -45,6 +45,8 @@ pub struct Gpu {
     device: wgpu::Device,
     queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
+    /// Whether the adapter was asked for by name (`--adapter`, `WGPU_ADAPTER_NAME`).
+    named: bool,
     /// The largest buffer one binding may hold (bytes).
     pub max_binding: u64,
     /// Nanoseconds per timestamp tick, where the adapter has timestamp queries.
@@ -93,6 +95,7 @@ impl Gpu {
         let wanted = name
             .map(str::to_string)
             .or_else(|| std::env::var("WGPU_ADAPTER_NAME").ok());
+        let named = wanted.is_some();
         let adapter = match wanted {
             Some(w) => {
                 let all = pollster::block_on(instance.enumerate_adapters(backends()));
@@ -160,6 +163,7 @@ impl Gpu {
             device,
             queue,
             info,
+            named,
             max_binding,
             tick_ns,
             device_ns: Arc::new(AtomicU64::new(0)),
@@ -169,6 +173,13 @@ impl Gpu {
 
     pub fn adapter(&self) -> &wgpu::AdapterInfo {
         &self.info
+    }
+
+    /// Whether wgpu took this adapter by default and it renders in software (Mesa's lavapipe,
+    /// SwiftShader, WARP: wgpu's `DeviceType::Cpu`). It runs the votes on the CPU's own cores,
+    /// slower than the CPU backend does.
+    pub fn software_by_default(&self) -> bool {
+        !self.named && self.info.device_type == wgpu::DeviceType::Cpu
     }
 
     /// Device-side time of every dispatch so far (s), where the adapter has timestamps.

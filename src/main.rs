@@ -160,7 +160,8 @@ enum Command {
         #[arg(long, default_value = "0/1")]
         shard: String,
         /// cpu: the runs of a point in parallel on the CPU; gpu: up to 16 runs of a point in
-        /// each GPU dispatch; auto: the GPU where there is one. The files are the same.
+        /// each GPU dispatch; auto: the GPU where there is one (a software one only if named).
+        /// The files are the same.
         #[arg(long, value_enum, default_value_t = Choice::Cpu)]
         backend: Choice,
         /// Prefer the GPU adapter whose name contains this (case-insensitive).
@@ -215,7 +216,8 @@ enum Command {
 
 #[derive(Args, Clone)]
 struct RunArgs {
-    /// Where the votes run.
+    /// Where the votes run; auto: a GPU adapter where wgpu finds one, a software one (lavapipe)
+    /// only if named, else the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     backend: Choice,
     /// GPU adapter name (substring); also WGPU_ADAPTER_NAME.

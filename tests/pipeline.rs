@@ -319,6 +319,54 @@ fn gpu_labels_equal_cpu_labels() {
 }
 
 #[test]
+fn auto_votes_on_the_cpu_where_the_adapter_found_renders_in_software() {
+    // lavapipe (CI's adapter) runs the votes on the CPU's own cores, far slower than the CPU
+    // backend: `--backend auto` passes over a software adapter that nobody named, and says so;
+    // named, it is taken. The labels are the same either way.
+    let Some(gpu) = gpu() else { return };
+    let info = gpu.gpu().adapter().clone();
+    let d = scratch("auto-software");
+    let input = d.join("in.csv");
+    let sim = bin()
+        .args(["simulate", "--preset", "table1", "--duration", "3", "-o"])
+        .arg(&input)
+        .output()
+        .unwrap();
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let run = |name: &str, extra: &[&str]| {
+        let out = d.join(name);
+        let o = bin()
+            .arg("extract")
+            .arg(&input)
+            .arg("-o")
+            .arg(&out)
+            .args(["--backend", "auto"])
+            .args(extra)
+            .env_remove("WGPU_ADAPTER_NAME")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{err}");
+        (err, std::fs::read(out).unwrap())
+    };
+    let (named, on_gpu) = run("named.csv", &["--adapter", &info.name]);
+    assert!(named.contains("backend gpu"), "{named}");
+    assert!(!named.contains("renders in software"), "{named}");
+    // `gpu()` took the adapter WGPU_ADAPTER_NAME names, if any: then it is not the default.
+    if std::env::var_os("WGPU_ADAPTER_NAME").is_none() {
+        let software = info.device_type == wgpu::DeviceType::Cpu;
+        let (found, labels) = run("found.csv", &[]);
+        assert_eq!(found.contains("renders in software"), software, "{found}");
+        assert_eq!(found.contains("backend cpu"), software, "{found}");
+        assert_eq!(labels, on_gpu);
+    }
+}
+
+#[test]
 fn gpu_hough_accumulator_equals_cpu_accumulator() {
     let Some(gpu) = gpu() else { return };
     let hough = GpuHough::on(gpu.gpu().clone()).unwrap();
