@@ -518,17 +518,19 @@ fn surprise(pass: &Pass, fit: &Piecewise, stronger: &[&Track], cfg: &Config, pla
         .map(|(k, s)| match k {
             0 if placed => terms - 2.0,
             0 => terms,
-            _ if continues(s, &fit.segments[k - 1], cell) => terms - 2.0,
+            _ if continues(s, &fit.segments[k - 1], cfg) => terms - 2.0,
             _ => terms,
         })
         .sum();
     -ln_poisson_tail(n as u64, mu) - free * cells.ln()
 }
 
-/// Whether segment `s` continues its neighbour `by` at the band's resolution `cell`: where
-/// they meet, their ranges differ by at most a cell, and their velocities by at most a cell
-/// over `s`'s length. The halves of a piecewise fit often do not: kinked, or one on noise.
-fn continues(s: &Segment, by: &Segment, cell: f64) -> bool {
+/// Whether segment `s` continues its neighbour `by` at the band's resolution (a cell, the
+/// band's width): where they meet, their ranges differ by at most a cell, and their velocities
+/// by at most a cell over `s`'s length. The halves of a piecewise fit often do not: kinked, or
+/// one on noise.
+fn continues(s: &Segment, by: &Segment, cfg: &Config) -> bool {
+    let cell = 2.0 * band_half(cfg);
     let (early, late) = if by.t_start < s.t_start {
         (by, s)
     } else {
@@ -537,8 +539,8 @@ fn continues(s: &Segment, by: &Segment, cell: f64) -> bool {
     let at = 0.5 * (early.t_end + late.t_start);
     let len = s.t_end - s.t_start;
     let gap = |t: f64| s.fit.poly.eval(t) - by.fit.poly.eval(t);
-    // Central differences of the gap over a twentieth of the segment: its polynomials' third
-    // derivatives are far too small there to matter at a cell.
+    // Central differences over a twentieth of the segment: exact for a gap of degree two or
+    // less; a cubic gap `c (t - at)^3` adds `c h^2`.
     let h = 0.05 * len.max(1e-3);
     let dv = (gap(at + h) - gap(at - h)) / (2.0 * h);
     gap(at).abs() <= cell && dv.abs() * len <= cell
@@ -879,12 +881,11 @@ fn without_chance_ends(
     cfg: &Config,
 ) -> Option<Piecewise> {
     let mut segments = fit.segments.clone();
-    let cell = 2.0 * band_half(cfg);
     let chance = |s: &Segment, by: &Segment| {
         let alone = Piecewise {
             segments: vec![s.clone()],
         };
-        let placed = continues(s, by, cell);
+        let placed = continues(s, by, cfg);
         surprise(pass, &alone, stronger, cfg, placed) <= -cfg.false_alarm.ln()
     };
     while segments.len() > 1 && chance(&segments[segments.len() - 1], &segments[segments.len() - 2])
@@ -1309,12 +1310,12 @@ pub(crate) mod tests {
             (passes(true) && !passes(false)).then_some((pass, truth, fit))
         });
         let (pass, truth, fit) = decided.expect("a thinning that only a continuation passes");
-        assert!(continues(&fit.segments[1], &fit.segments[0], cell));
+        assert!(continues(&fit.segments[1], &fit.segments[0], &cfg));
         assert!(without_chance_ends(&pass, &fit, &[], &cfg).is_none());
         let tilt = 3.0 * cell / (b - mid);
         for (tilt, shift) in [(tilt, 0.0), (-tilt, 0.0), (0.0, 2.0 * cell)] {
             let moved = split(&pass, &truth, tilt, shift);
-            assert!(!continues(&moved.segments[1], &moved.segments[0], cell));
+            assert!(!continues(&moved.segments[1], &moved.segments[0], &cfg));
         }
     }
 
