@@ -1,5 +1,6 @@
 //! Vote throughput (photon pairs per second): the CPU backend and the GPU backend on identical
-//! inputs, beside a plain single-threaded loop over the same pairs as the yardstick.
+//! inputs, beside a plain single-threaded loop over the same pairs as the yardstick; and the CPU
+//! backend as `extract` calls it, wanting only the scores past a threshold.
 //! `cargo bench --bench vote`; the GPU rows appear when an adapter exists.
 
 use criterion::{criterion_group, Criterion, Throughput};
@@ -37,7 +38,8 @@ fn input() -> (VoteParams, VoteInput) {
         min_dt: 256,
         max_curv: 4,
         n_anchors: input.anchor.len() as u32,
-        _pad: [0; 2],
+        floor: 0,
+        _pad: 0,
     };
     (params, input)
 }
@@ -65,6 +67,19 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("cpu backend", |b| {
         b.iter(|| CpuVote.vote(&params, &input).unwrap())
+    });
+    // As `extract` votes a pass: scores wanted from a threshold on, here the top 1 % of this
+    // input's own (where the null model's lands at `--core-alpha 0.01` on a pass of noise).
+    let floored = {
+        let mut s = CpuVote.vote(&params, &input).unwrap().score;
+        s.sort_unstable();
+        VoteParams {
+            floor: s[s.len() - s.len() / 100],
+            ..params
+        }
+    };
+    g.bench_function("cpu backend, floor at the top 1 %", |b| {
+        b.iter(|| CpuVote.vote(&floored, &input).unwrap())
     });
     if let Ok(gpu) = GpuVote::new(None) {
         let name = format!("gpu backend ({})", gpu.gpu().adapter().name);

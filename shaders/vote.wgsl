@@ -10,8 +10,9 @@ struct Params {
     min_dt: u32,
     max_curv: u32,
     n_anchors: u32,
-    _pad0: u32,
-    _pad1: u32,
+    // The lowest score wanted: an anchor below it reports (0, 0).
+    floor: u32,
+    _pad: u32,
 }
 
 const WG: u32 = 64u;
@@ -114,8 +115,9 @@ fn vote(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
             workgroupBarrier();
         }
         if (lid == 0u) {
-            result[2u * a] = best_s[0];
-            result[2u * a + 1u] = best_r[0];
+            let kept = best_s[0] >= params.floor;
+            result[2u * a] = select(0u, best_s[0], kept);
+            result[2u * a + 1u] = select(0u, best_r[0], kept);
         }
         workgroupBarrier();
     }

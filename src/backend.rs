@@ -178,7 +178,8 @@ mod tests {
             min_dt: 256,
             max_curv: 2,
             n_anchors: 0,
-            _pad: [0; 2],
+            floor: 0,
+            _pad: 0,
         };
         let tq: Vec<i32> = (0..200).map(|i| i * 37).collect();
         let yq: Vec<i32> = (0..200).map(|i| (i * 7919) % 500 + i).collect();

@@ -144,7 +144,8 @@ impl Window {
             min_dt: 256,
             max_curv: cfg.max_curv.min(MAX_CURV),
             n_anchors: 0,
-            _pad: [0; 2],
+            floor: 0,
+            _pad: 0,
         };
         let all: Vec<u32> = (0..tq.len() as u32).collect();
         let part = partner_ranges(&tq, &all, params.half, params.min_dt);
@@ -169,47 +170,43 @@ fn partners(p: &[u32; 4]) -> u64 {
     (p[1] - p[0]) as u64 + (p[3] - p[2]) as u64
 }
 
-/// The votes of the pass and of its scrambled copies (the null model), in one backend call so
-/// a GPU sees one upload per window: every pulse's photons shifted by a random offset, wrapping
-/// inside the gate, destroys tracks and keeps the rates and the gate's shape. The core
-/// threshold is the score chance alone reaches with probability `cfg.core_alpha`.
+/// The votes of the pass, under the score that chance alone reaches with probability
+/// `cfg.core_alpha`, measured first on scrambled copies of it (the null model): every pulse's
+/// photons shifted by a random offset, wrapping inside the gate, destroys tracks and keeps the
+/// rates and the gate's shape. The pass's votes are wanted only from that threshold on (the
+/// kernel's floor), which spares the CPU most anchors' peak search.
 fn vote(pass: &Pass, win: Window, cfg: &Config, backend: &dyn VoteBackend) -> Result<(Votes, u32)> {
     const SAMPLES: usize = 20_000;
     let Window {
         tq,
         yq,
-        params,
+        mut params,
         q_r,
         part,
     } = win;
     let n = tq.len();
-    let all: Vec<u32> = (0..n as u32).collect();
     let stride = n.div_ceil(SAMPLES).max(1);
     let repeats = SAMPLES.div_ceil(n).min(16);
     let span = yq.iter().copied().max().unwrap_or(0) as i64 + 1;
     let mut rng = rand_pcg::Pcg64::seed_from_u64(0x7670_6263);
     let n_pulses = pass.pulse[n - 1] as usize + 1;
-    let mut input = VoteInput {
-        tq: tq.repeat(repeats + 1),
-        yq: yq.clone(),
-        anchor: all,
-        part: part.clone(),
+    // The copies one after another, each anchor's partners inside its own copy.
+    let mut copies = VoteInput {
+        tq: tq.repeat(repeats),
+        ..Default::default()
     };
-    for c in 1..=repeats {
+    for c in 0..repeats {
         let shift: Vec<i64> = (0..n_pulses).map(|_| rng.gen_range(0..span)).collect();
-        input
+        copies
             .yq
             .extend((0..n).map(|j| ((yq[j] as i64 + shift[pass.pulse[j] as usize]) % span) as i32));
         let offset = (c * n) as u32;
         for a in (0..n).step_by(stride) {
-            input.anchor.push(a as u32 + offset);
-            input.part.push(part[a].map(|v| v + offset));
+            copies.anchor.push(a as u32 + offset);
+            copies.part.push(part[a].map(|v| v + offset));
         }
     }
-    let pairs = input.part.iter().map(partners).sum();
-    let mut out = backend.vote(&params, &input)?;
-    let mut null = out.score.split_off(n);
-    out.rank.truncate(n);
+    let mut null = backend.vote(&params, &copies)?.score;
     null.sort_unstable();
     let allowed = (cfg.core_alpha * null.len() as f64).floor() as usize;
     // Fewer samples than 1/alpha cannot resolve the tail: demand more than the null ever gave.
@@ -219,6 +216,19 @@ fn vote(pass: &Pass, win: Window, cfg: &Config, backend: &dyn VoteBackend) -> Re
         null[null.len() - allowed] + 1
     }
     .max(1);
+    params.floor = threshold;
+    let input = VoteInput {
+        tq,
+        yq,
+        anchor: (0..n as u32).collect(),
+        part,
+    };
+    let pairs = [&input, &copies]
+        .iter()
+        .flat_map(|i| &i.part)
+        .map(partners)
+        .sum();
+    let out = backend.vote(&params, &input)?;
     Ok((
         Votes {
             params,

@@ -1,8 +1,9 @@
 //! The votes of several runs in one backend call. Each run's thread hands in its window's input
 //! and waits; once every run still going is waiting, the last to arrive joins the inputs of
-//! equal parameters, votes each such batch in one call (one upload and one dispatch on a GPU)
-//! and hands every run its own part. The kernel is per anchor, so a run's votes do not depend
-//! on its company: its labels equal those of the run alone.
+//! equal parameters (floors aside), votes each such batch in one call (one upload and one
+//! dispatch on a GPU) under the lowest of their floors and hands every run its own part, under
+//! its own floor. The kernel is per anchor, so a run's votes do not depend on its company: its
+//! labels equal those of the run alone.
 
 use std::sync::{Condvar, Mutex, MutexGuard};
 
@@ -65,10 +66,18 @@ impl<'a> Shared<'a> {
             return;
         }
         let mut waiting = std::mem::take(&mut s.waiting);
+        // A run's floor only hides scores it does not want: runs differing in it alone vote
+        // together under the lowest, and each hides the rest of its own after.
+        let unfloored = |p: &VoteParams| VoteParams { floor: 0, ..*p };
         while !waiting.is_empty() {
-            let params = waiting[0].1;
-            let (batch, rest): (Vec<_>, Vec<_>) = waiting.into_iter().partition(|w| w.1 == params);
+            let key = unfloored(&waiting[0].1);
+            let (batch, rest): (Vec<_>, Vec<_>) =
+                waiting.into_iter().partition(|w| unfloored(&w.1) == key);
             waiting = rest;
+            let params = VoteParams {
+                floor: batch.iter().map(|w| w.1.floor).min().unwrap_or(0),
+                ..key
+            };
             let mut joined = VoteInput::default();
             let mut counts = Vec::new();
             for (_, _, input) in &batch {
@@ -86,13 +95,13 @@ impl<'a> Shared<'a> {
             match self.inner.vote(&params, &joined) {
                 Ok(mut out) => {
                     // Each run's anchors are a run of the joined ones: split from the back.
-                    for ((id, _, _), n) in batch.iter().zip(&counts).rev() {
+                    for ((id, own, _), n) in batch.iter().zip(&counts).rev() {
                         let at = out.score.len() - n;
                         let part = VoteOutput {
                             score: out.score.split_off(at),
                             rank: out.rank.split_off(at),
                         };
-                        s.done.push((*id, Ok(part)));
+                        s.done.push((*id, Ok(part.floored(own.floor))));
                     }
                 }
                 Err(e) => {
@@ -140,7 +149,13 @@ mod tests {
         let inputs: Vec<VoteInput> = (0..5)
             .map(|k| {
                 let tq: Vec<i32> = (0..40).map(|i| i * 97 + k).collect();
-                let yq: Vec<i32> = (0..40).map(|i| (i * 7919 + k * 31) % 4000).collect();
+                // A track on every other photon, so that some scores pass the floors below.
+                let yq: Vec<i32> = (0..40)
+                    .map(|i| match i % 2 {
+                        0 => 2000 + 5 * i + k,
+                        _ => (i * 7919 + k * 31) % 4000,
+                    })
+                    .collect();
                 VoteInput::with_all_anchors(tq, yq, 1024, 256)
             })
             .collect();
@@ -151,11 +166,27 @@ mod tests {
             min_dt: 256,
             max_curv: 3,
             n_anchors: 0,
-            _pad: [0; 2],
+            // Runs 0, 1, 2 and 4 differ in their floors alone, and share a call.
+            floor: [0, 9, 5, 0, 3][k],
+            _pad: 0,
         };
         let alone: Vec<VoteOutput> = (0..5)
             .map(|k| CpuVote.vote(&params(k), &inputs[k]).unwrap())
             .collect();
+        // The floors hide some scores and keep others.
+        for k in [1, 2, 4] {
+            let all = CpuVote
+                .vote(
+                    &VoteParams {
+                        floor: 0,
+                        ..params(k)
+                    },
+                    &inputs[k],
+                )
+                .unwrap();
+            assert_ne!(alone[k], all);
+            assert!(alone[k].score.iter().any(|&s| s > 0));
+        }
         let shared = Shared::new(&CpuVote, 5);
         let together: Vec<VoteOutput> = std::thread::scope(|sc| {
             let handles: Vec<_> = (0..5)

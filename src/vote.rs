@@ -11,6 +11,9 @@
 //! at its own bin): a straight track peaks at `c = 0`, a curved
 //! one at the `c` of its acceleration. Ties go to the smallest rank `order(c) * n_bins + k` with
 //! `order(0) = 0, order(-1) = 1, order(1) = 2, ...`, so any evaluation order gives the same answer.
+//! An anchor whose score falls below the `floor` reports `(0, 0)`: a caller that needs scores
+//! only from its threshold on says so, and the CPU then skips the peak search of the anchors
+//! whose two sides' largest triangles together fall short of it (most of them).
 
 use bytemuck::{Pod, Zeroable};
 
@@ -36,7 +39,9 @@ pub struct VoteParams {
     /// Number of anchors in one dispatch; the GPU backend sets it per chunk, the CPU reads
     /// `VoteInput::anchor` instead.
     pub n_anchors: u32,
-    pub _pad: [u32; 2],
+    /// The lowest score wanted: an anchor scoring below it reports `(0, 0)` (0: every score).
+    pub floor: u32,
+    pub _pad: u32,
 }
 
 /// Photons of one pass in time order, quantised on the CPU from f64 so the GPU sees small integers.
@@ -60,6 +65,18 @@ pub struct VoteOutput {
     pub rank: Vec<u32>,
 }
 
+impl VoteOutput {
+    /// The same votes as under a higher floor: each anchor below it reports `(0, 0)`.
+    pub fn floored(mut self, floor: u32) -> VoteOutput {
+        for (s, r) in self.score.iter_mut().zip(&mut self.rank) {
+            if *s < floor {
+                (*s, *r) = (0, 0);
+            }
+        }
+        self
+    }
+}
+
 impl VoteParams {
     /// Velocity bin and curvature offset encoded in a rank.
     pub fn decode(&self, rank: u32) -> (u32, i32) {
@@ -74,6 +91,15 @@ impl VoteParams {
             -(o + 1) / 2
         } else {
             o / 2
+        }
+    }
+
+    /// An anchor's `(score, rank)` as the kernel reports it: `(0, 0)` below the floor.
+    pub fn floored(&self, best: (u32, u32)) -> (u32, u32) {
+        if best.0 < self.floor {
+            (0, 0)
+        } else {
+            best
         }
     }
 
@@ -194,7 +220,7 @@ pub fn anchor_peak(p: &VoteParams, hist: &[u32]) -> (u32, u32) {
             }
         }
     }
-    best
+    p.floored(best)
 }
 
 /// Which machine computes the votes.
@@ -568,6 +594,9 @@ impl FastAnchor {
         // scalar loop; over values it is `vpmaxud`.
         let largest = |t: &[u32]| t.iter().fold(0, |m, &x| m.max(x));
         let bound = largest(t0) + largest(t1);
+        if bound < p.floor {
+            return (0, 0);
+        }
         // The two sides' triangles as bin `k` reads them at offset order `o`.
         let shifted = |o: u32| {
             let c = VoteParams::offset(o);
@@ -591,14 +620,14 @@ impl FastAnchor {
             }
         }
         match best {
-            (top, Some(o)) => {
+            (top, Some(o)) if top >= p.floor => {
                 let (before, after) = shifted(o);
                 (
                     top,
                     o * p.n_bins + Self::first_equal(before, after, top) as u32,
                 )
             }
-            (_, None) => (0, 0),
+            _ => (0, 0),
         }
     }
 
@@ -639,6 +668,9 @@ impl FastAnchor {
                 .unwrap_or(0)
         };
         let (top0, top1) = (top(0), top(1));
+        if top0 + top1 < p.floor {
+            return (0, 0);
+        }
         // The side with fewer touched bins is scanned first.
         let sides = if self.touched[0].len() <= self.touched[1].len() {
             [0, 1]
@@ -680,7 +712,7 @@ impl FastAnchor {
                 }
             }
         }
-        best
+        p.floored(best)
     }
 }
 
@@ -696,7 +728,8 @@ mod tests {
             min_dt: 256,
             max_curv: 3,
             n_anchors: n,
-            _pad: [0; 2],
+            floor: 0,
+            _pad: 0,
         }
     }
 
@@ -761,7 +794,8 @@ mod tests {
                 min_dt: 1 + next(300) as u32,
                 max_curv: next(MAX_CURV as u64 + 1) as u32,
                 n_anchors: 0,
-                _pad: [0; 2],
+                floor: 0,
+                _pad: 0,
             };
             let input = VoteInput::with_all_anchors(tq, yq, p.half, p.min_dt);
             let chunked = Chunked::new(&input);
@@ -769,19 +803,25 @@ mod tests {
             let mut hist = vec![0; 2 * p.n_bins as usize];
             for a in 0..n {
                 anchor_histograms(&p, &input, a, &mut hist);
-                let want = anchor_peak(&p, &hist);
-                // Both builds where the processor has AVX2.
-                for avx2 in [fast.avx2, false] {
-                    fast.avx2 = avx2;
-                    for scan in [Scan::Auto, Scan::Dense, Scan::Sparse] {
-                        assert_eq!(
-                            fast.vote_with(&p, &chunked, a, scan),
-                            want,
-                            "round {round}, anchor {a}, {scan:?}, AVX2 {avx2}, {p:?}"
-                        );
+                let score = anchor_peak(&p, &hist).0;
+                // Floors at the score and just past it (where the fast path's bound can pass
+                // an anchor its score then fails), and anywhere.
+                for floor in [0, score, score + 1, next(16) as u32] {
+                    let p = VoteParams { floor, ..p };
+                    let want = anchor_peak(&p, &hist);
+                    // Both builds where the processor has AVX2.
+                    for avx2 in [fast.avx2, false] {
+                        fast.avx2 = avx2;
+                        for scan in [Scan::Auto, Scan::Dense, Scan::Sparse] {
+                            assert_eq!(
+                                fast.vote_with(&p, &chunked, a, scan),
+                                want,
+                                "round {round}, anchor {a}, {scan:?}, AVX2 {avx2}, {p:?}"
+                            );
+                        }
                     }
+                    fast.avx2 = avx2();
                 }
-                fast.avx2 = avx2();
             }
         }
     }
@@ -799,7 +839,8 @@ mod tests {
             min_dt: 256,
             max_curv: 2,
             n_anchors: 0,
-            _pad: [0; 2],
+            floor: 0,
+            _pad: 0,
         };
         let tq: Vec<i32> = (0..3000).map(|i| i / 3 * 4).collect();
         let yq: Vec<i32> = (0..3000)

@@ -271,7 +271,9 @@ fn random_input(seed: u64, n: usize) -> (VoteParams, VoteInput) {
         min_dt: 256,
         max_curv: next(5) as u32,
         n_anchors: n as u32,
-        _pad: [0; 2],
+        // Every other input wants only the higher scores.
+        floor: next(2) as u32 * (2 + next(12) as u32),
+        _pad: 0,
     };
     (params, VoteInput::with_all_anchors(tq, yq, 1024, 256))
 }
@@ -281,11 +283,18 @@ fn gpu_votes_equal_cpu_votes_bit_for_bit() {
     let Some(gpu) = gpu() else { return };
     for seed in 0..6 {
         let (p, input) = random_input(seed, 600 + 300 * seed as usize);
-        assert_eq!(
-            gpu.vote(&p, &input).unwrap(),
-            CpuVote.vote(&p, &input).unwrap(),
-            "votes differ, seed {seed}"
-        );
+        let all = CpuVote.vote(&VoteParams { floor: 0, ..p }, &input).unwrap();
+        // No floor, and one that hides about half the anchors' scores.
+        let mut scores = all.score.clone();
+        scores.sort_unstable();
+        for floor in [0, scores[scores.len() / 2] + 1] {
+            let p = VoteParams { floor, ..p };
+            assert_eq!(
+                gpu.vote(&p, &input).unwrap(),
+                CpuVote.vote(&p, &input).unwrap(),
+                "votes differ, seed {seed}, floor {floor}"
+            );
+        }
         let nb = 2 * p.n_bins as usize;
         let on_gpu = gpu.histograms(&p, &input).unwrap();
         let mut h = vec![0u32; nb];
