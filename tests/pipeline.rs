@@ -283,9 +283,11 @@ fn gpu_votes_equal_cpu_votes_bit_for_bit() {
     let Some(gpu) = gpu() else { return };
     for seed in 0..6 {
         let (p, input) = random_input(seed, 600 + 300 * seed as usize);
-        let all = CpuVote.vote(&VoteParams { floor: 0, ..p }, &input).unwrap();
-        // No floor, and one that hides about half the anchors' scores.
-        let mut scores = all.score.clone();
+        // No floor, and one that hides at least half the anchors' scores.
+        let mut scores = CpuVote
+            .vote(&VoteParams { floor: 0, ..p }, &input)
+            .unwrap()
+            .score;
         scores.sort_unstable();
         for floor in [0, scores[scores.len() / 2] + 1] {
             let p = VoteParams { floor, ..p };
