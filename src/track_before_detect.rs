@@ -386,6 +386,9 @@ pub(crate) struct Nulls<'a> {
     first: Option<(Vec<u32>, f64)>,
     /// The bests of the nulls drawn, the first's included.
     bests: Vec<f64>,
+    /// The totals' rows, reused from null to null so that their pages are touched once (a
+    /// fresh table a null was a quarter of its dynamic programming).
+    totals: Vec<Vec<u32>>,
 }
 
 impl<'a> Nulls<'a> {
@@ -397,14 +400,16 @@ impl<'a> Nulls<'a> {
             taken,
             first: None,
             bests: Vec::new(),
+            totals: Vec::new(),
         }
     }
 
     /// The first null's refined scores, best first, and the threshold of their tail.
     fn first(&mut self) -> &(Vec<u32>, f64) {
         let (g, pass, cfg, taken) = (&self.g, self.pass, self.cfg, self.taken);
+        let totals = &mut self.totals;
         self.first.get_or_insert_with(|| {
-            let null = null_scores(g, pass, cfg, taken, 0);
+            let null = null_scores(g, pass, cfg, taken, 0, totals);
             let k = NULL_TAIL.min(null.len());
             let tail = if k < 2 {
                 f64::INFINITY
@@ -439,7 +444,7 @@ impl<'a> Nulls<'a> {
         }
         while self.bests.len() < NULLS {
             let rep = self.bests.len() as u64;
-            let b = null_scores(g, pass, cfg, taken, rep)
+            let b = null_scores(g, pass, cfg, taken, rep, &mut self.totals)
                 .first()
                 .map_or(0.0, |&b| f64::from(b));
             self.bests.push(b);
@@ -494,8 +499,16 @@ pub(crate) fn rigid_seed(
 }
 
 /// The refined scores, best first, of the rigid search on the pass with every pulse's photons
-/// shifted by a random offset (the `rep`-th draw), wrapping inside the gate.
-fn null_scores(g: &Grid, pass: &Pass, cfg: &Config, taken: &[bool], rep: u64) -> Vec<u32> {
+/// shifted by a random offset (the `rep`-th draw), wrapping inside the gate. `totals_of` holds
+/// the dynamic programming's rows.
+fn null_scores(
+    g: &Grid,
+    pass: &Pass,
+    cfg: &Config,
+    taken: &[bool],
+    rep: u64,
+    totals_of: &mut Vec<Vec<u32>>,
+) -> Vec<u32> {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(0x7670_6263 + rep);
     let n_pulses = pass.pulse.last().map_or(0, |&p| p as usize + 1);
     let shift: Vec<f64> = (0..n_pulses).map(|_| rng.gen::<f64>() * g.extent).collect();
@@ -505,11 +518,10 @@ fn null_scores(g: &Grid, pass: &Pass, cfg: &Config, taken: &[bool], rep: u64) ->
         })
         .collect();
     let score = block_scores(g, pass, &y, taken);
-    let mut totals_of = Vec::new();
     let curves: Vec<(u32, Parabola)> = (-MAX_TURN..=MAX_TURN)
         .flat_map(|turn| {
-            totals(g, &score, turn, &mut totals_of);
-            rigid_curves(g, &score, &totals_of, turn)
+            totals(g, &score, turn, totals_of);
+            rigid_curves(g, &score, totals_of, turn)
         })
         .collect();
     let null_curves: Vec<Parabola> = best_distinct(curves).into_iter().map(|c| c.1).collect();
@@ -784,32 +796,56 @@ fn rigid_curves(
     totals: &[Vec<u32>],
     turn: i64,
 ) -> Vec<(u32, Parabola)> {
-    let last = &totals[BLOCKS - 1];
-    let by_total = |a: &usize, b: &usize| last[*b].cmp(&last[*a]).then(a.cmp(b));
-    let mut order: Vec<usize> = (0..last.len()).collect();
-    // Only the best few cells can be among the ends: select them before sorting.
-    let pool = (ENDS * 16).min(order.len());
-    if pool < order.len() {
-        order.select_nth_unstable_by(pool, by_total);
-        order.truncate(pool);
-    }
-    order.sort_unstable_by(by_total);
-    let mut ends: Vec<(usize, i64, i64)> = Vec::new();
-    for &c in &order {
+    let ends = chain_ends(g, &totals[BLOCKS - 1]);
+    ends.par_iter()
+        .filter_map(|&c| rigid(g, score, &walk(g, score, totals, turn, c)))
+        .collect()
+}
+
+/// The `ENDS` best cells of the last block's totals `last`, each more than `SPREAD` cells in
+/// slope or offset from a better one, among its `16 ENDS` best (`best_cells`): a cell within
+/// `SPREAD` of an end taken, in both, is blocked.
+fn chain_ends(g: &Grid, last: &[u32]) -> Vec<usize> {
+    let mut blocked = vec![false; last.len()];
+    let mut ends = Vec::new();
+    for c in best_cells(last, ENDS * 16) {
         if ends.len() == ENDS {
             break;
         }
+        if blocked[c] {
+            continue;
+        }
+        ends.push(c);
         let (s, m) = ((c / g.n_m) as i64, (c % g.n_m) as i64);
-        if ends
-            .iter()
-            .all(|&(_, es, em)| (es - s).abs() > SPREAD || (em - m).abs() > SPREAD)
-        {
-            ends.push((c, s, m));
+        for bs in (s - SPREAD).max(0)..=(s + SPREAD).min(g.n_s as i64 - 1) {
+            for bm in (m - SPREAD).max(0)..=(m + SPREAD).min(g.n_m as i64 - 1) {
+                blocked[bs as usize * g.n_m + bm as usize] = true;
+            }
         }
     }
-    ends.par_iter()
-        .filter_map(|&(c, _, _)| rigid(g, score, &walk(g, score, totals, turn, c)))
-        .collect()
+    ends
+}
+
+/// The `k` cells of `row` with the largest values, best first, ties to the lower cell: the
+/// `k`-th largest value selected among the values themselves (an order of the cells selected
+/// through their values cost as much as the walks), then the cells above it and the first of those at it.
+fn best_cells(row: &[u32], k: usize) -> Vec<usize> {
+    let k = k.min(row.len());
+    if k == 0 {
+        return Vec::new();
+    }
+    let mut values = row.to_vec();
+    let (_, &mut kth, _) = values.select_nth_unstable_by(k - 1, |a, b| b.cmp(a));
+    let mut at = k - row.iter().filter(|&&x| x > kth).count();
+    let mut cells = Vec::with_capacity(k);
+    for (c, &x) in row.iter().enumerate() {
+        if x > kth || (x == kth && at > 0) {
+            at -= usize::from(x == kth);
+            cells.push(c);
+        }
+    }
+    cells.sort_unstable_by(|&a, &b| row[b].cmp(&row[a]).then(a.cmp(&b)));
+    cells
 }
 
 /// The parabola through a chain's cells (their offsets at the blocks' centres, refitted twice
@@ -1263,6 +1299,56 @@ mod tests {
                 assert_eq!(want, got, "turn {turn}, slope {s}");
             }
         }
+    }
+
+    /// Rows of few distinct values, so that ties decide which cells are taken.
+    fn tied_row(len: usize, seed: u64) -> Vec<u32> {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        (0..len).map(|_| rng.gen_range(0..6u32).pow(2)).collect()
+    }
+
+    /// Every cell in order of its value, best first, ties to the lower cell.
+    fn ranked(row: &[u32]) -> Vec<usize> {
+        let mut cells: Vec<usize> = (0..row.len()).collect();
+        cells.sort_by(|&a, &b| row[b].cmp(&row[a]).then(a.cmp(&b)));
+        cells
+    }
+
+    #[test]
+    fn the_best_cells_are_the_first_of_every_cell_ranked() {
+        for (len, seed) in [(1, 1), (7, 2), (1000, 3), (40_000, 4)] {
+            let row = tied_row(len, seed);
+            let all = ranked(&row);
+            for k in [0, 1, 2, len / 3, len - 1, len, len + 5] {
+                assert_eq!(
+                    best_cells(&row, k),
+                    all[..k.min(len)],
+                    "{len} cells, k = {k}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_chain_ends_are_those_of_the_pairwise_rule() {
+        let sim = faint(4);
+        let pass = Pass::new(&sim.photons).unwrap();
+        let g = Grid::new(&pass, &Config::default());
+        // Values below 10: ties and crowded ends, so that the rule blocks many cells.
+        let row: Vec<u32> = tied_row(g.n_s * g.n_m, 5).iter().map(|x| x % 10).collect();
+        let mut want: Vec<usize> = Vec::new();
+        for &c in ranked(&row).iter().take(ENDS * 16) {
+            let (s, m) = ((c / g.n_m) as i64, (c % g.n_m) as i64);
+            let apart = |&e: &usize| {
+                let (es, em) = ((e / g.n_m) as i64, (e % g.n_m) as i64);
+                (es - s).abs() > SPREAD || (em - m).abs() > SPREAD
+            };
+            if want.len() < ENDS && want.iter().all(apart) {
+                want.push(c);
+            }
+        }
+        assert!(want.len() > 100);
+        assert_eq!(chain_ends(&g, &row), want);
     }
 
     #[test]
