@@ -827,8 +827,9 @@ fn chain_ends(g: &Grid, last: &[u32]) -> Vec<usize> {
 }
 
 /// The `k` cells of `row` with the largest values, best first, ties to the lower cell: the
-/// `k`-th largest value selected among the values themselves (an order of the cells selected
-/// through their values cost as much as the walks), then the cells above it and the first of those at it.
+/// `k`-th largest value selected among the values themselves, then the cells above it and the
+/// first of those at it (an order of the cells selected through their values cost as much as
+/// the walks).
 fn best_cells(row: &[u32], k: usize) -> Vec<usize> {
     let k = k.min(row.len());
     if k == 0 {
