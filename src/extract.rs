@@ -629,12 +629,13 @@ fn adopt(
         let Some((members, track)) = grow(pass, &seed, w, cfg) else {
             continue;
         };
-        // Judged without the end segments chance explains: a piecewise fit that jumped onto
-        // noise past the target's end would otherwise count their trials against it. They
-        // stay until the pruning, after refinement: a segment that chance explains can still
-        // lie near the target and lead its regrowth there.
-        let ends = without_chance_ends(pass, &track.fit, &[], cfg);
-        let judged = ends.as_ref().unwrap_or(&track.fit);
+        // Judged without the end segments chance explains and the noise at its ends
+        // (`judged`): a piecewise fit that jumped onto noise past the target's end would
+        // otherwise count their trials against it. They stay until the pruning, after
+        // refinement: a segment that chance explains can still lie near the target and lead
+        // its regrowth there.
+        let cut = judged(pass, &track.fit, &[], cfg);
+        let judged = cut.as_ref().unwrap_or(&track.fit);
         let shared = members.iter().filter(|&&i| claimed[i]).count();
         if shared * 2 >= members.len() || !significant(pass, judged, &[], cfg) {
             continue;
@@ -683,8 +684,8 @@ fn adopt_search(
 /// puts there. A raw count favours the longer of two curves, whose band holds more noise: a
 /// curve that follows the target for part of the pass and runs on over noise beat the target's
 /// own track beside it (the acceptance generator's -25 dB fast cubic, seed 2003).
-fn explained(pass: &Pass, track: &Track, cfg: &Config) -> f64 {
-    in_band_beside(pass, &track.fit, &[], cfg) as f64 - chance_in_band(pass, track.fit.span(), cfg)
+fn explained(pass: &Pass, fit: &Piecewise, cfg: &Config) -> f64 {
+    in_band_beside(pass, fit, &[], cfg) as f64 - chance_in_band(pass, fit.span(), cfg)
 }
 
 /// The noise photons expected in the significance band over `[a, b]`.
@@ -700,13 +701,22 @@ fn band_half(cfg: &Config) -> f64 {
 
 /// The photons in a fit's significance band that no `other` track's band holds.
 fn in_band_beside(pass: &Pass, fit: &Piecewise, others: &[&Track], cfg: &Config) -> usize {
+    beside_in_band(pass, fit, others, cfg).count()
+}
+
+/// Those photons themselves, in time order.
+fn beside_in_band<'a>(
+    pass: &'a Pass,
+    fit: &'a Piecewise,
+    others: &'a [&Track],
+    cfg: &'a Config,
+) -> impl Iterator<Item = usize> + 'a {
     let on = |fit: &Piecewise, i: usize| {
         let (a, b) = fit.span();
         (a..=b).contains(&pass.t[i]) && (pass.r[i] - fit.eval(pass.t[i])).abs() <= band_half(cfg)
     };
     pass.within(fit.span())
-        .filter(|&i| on(fit, i) && !others.iter().any(|o| on(&o.fit, i)))
-        .count()
+        .filter(move |&i| on(fit, i) && !others.iter().any(|o| on(&o.fit, i)))
 }
 
 /// A track grown from a local seed can drift where its photons thin out; grown again from every
@@ -736,13 +746,13 @@ fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) 
             let seed: Vec<usize> = (0..pass.len())
                 .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= wide)
                 .collect();
-            grow(pass, &seed, w, cfg).map(|r| (explained(pass, &r.1, cfg), r))
+            grow(pass, &seed, w, cfg).map(|r| (explained(pass, &r.1.fit, cfg), r))
         };
         // The track's own fit as refinement leaves it (the wider band starts from the better
         // of the first regrowth), and beside them, as it depends on neither, the whole curve.
         let ((best, mut better), whole) = rayon::join(
             || {
-                let mut best = (explained(pass, &entry.1, cfg), None);
+                let mut best = (explained(pass, &entry.1.fit, cfg), None);
                 for wide in [12.0 * sigma, 24.0 * sigma] {
                     let fit = best
                         .1
@@ -801,7 +811,7 @@ fn contest(
         return nulls.is_some() && adopt(pass, vec![seed], w, cfg, found, nulls);
     }
     if let Some(regrown) = grow(pass, &seed, w, cfg) {
-        if explained(pass, &regrown.1, cfg) > explained(pass, &found[k].1, cfg) {
+        if explained(pass, &regrown.1.fit, cfg) > explained(pass, &found[k].1.fit, cfg) {
             found[k] = regrown;
         }
     }
@@ -830,14 +840,22 @@ fn settle(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cfg: &Confi
 /// - where most of its photons lie on a stronger's fit it is that target found twice (after
 ///   refinement both can follow it) and goes; crossing tracks share only the photons near
 ///   the crossing and stay;
-/// - its end segments that chance explains beside the stronger tracks are cut
-///   (`without_chance_ends`: a piecewise fit can jump onto noise past a segment boundary);
+/// - its end segments that chance explains beside the stronger tracks are cut, and then the
+///   stretches at its ends whose band holds chance's rate (`judged`: a piecewise
+///   fit can jump onto noise past a segment boundary, and one curve can run on over it);
 /// - it goes where what is left is no longer significant without the photons of the stronger
 ///   tracks' bands (a chance alignment adopted before the target it crosses was found).
 ///
 /// Says whether a track was cut.
 fn prune(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) -> bool {
-    let strength: Vec<f64> = found.iter().map(|(_, t)| explained(pass, t, cfg)).collect();
+    // Each as it is judged, without its chance ends: a curve that runs on over noise past the
+    // target gains chance photons the target's own track beside it does not.
+    let strength: Vec<f64> = (found.iter())
+        .map(|(_, t)| {
+            let cut = judged(pass, &t.fit, &[], cfg);
+            explained(pass, cut.as_ref().unwrap_or(&t.fit), cfg)
+        })
+        .collect();
     let mut order: Vec<usize> = (0..found.len()).collect();
     order.sort_by(|&a, &b| strength[b].total_cmp(&strength[a]).then(a.cmp(&b)));
     let mut keep: Vec<usize> = Vec::new();
@@ -855,10 +873,14 @@ fn prune(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) -> boo
         if twice {
             continue;
         }
-        // Judged without its chance ends, as a new track is.
-        let ends = without_chance_ends(pass, &found[k].1.fit, &stronger, cfg);
-        let judged = ends.as_ref().unwrap_or(&found[k].1.fit);
-        if !significant(pass, judged, &stronger, cfg) {
+        // Judged as a new track is.
+        let ends = judged(pass, &found[k].1.fit, &stronger, cfg);
+        if !significant(
+            pass,
+            ends.as_ref().unwrap_or(&found[k].1.fit),
+            &stronger,
+            cfg,
+        ) {
             continue;
         }
         if let Some(fit) = ends {
@@ -906,6 +928,112 @@ fn without_chance_ends(
         segments.remove(0);
     }
     (segments.len() < fit.segments.len()).then_some(Piecewise { segments })
+}
+
+/// A track's fit as it is judged, where that differs from the fit: without its chance ends
+/// (`without_chance_ends`), then without the stretches at either end that `kept_span` finds
+/// noise, where what is left stands on its own (`significant` beside the `stronger` tracks;
+/// where it does not, the stretches' photons were part of what made the track, and it is
+/// judged with them).
+fn judged(pass: &Pass, fit: &Piecewise, stronger: &[&Track], cfg: &Config) -> Option<Piecewise> {
+    let ends = without_chance_ends(pass, fit, stronger, cfg);
+    let base = ends.as_ref().unwrap_or(fit);
+    let (a, b) = base.span();
+    let (lo, hi) = kept_span(pass, base, stronger, cfg);
+    if lo > a || hi < b {
+        let kept = clipped(base.clone(), (lo, hi));
+        if significant(pass, &kept, stronger, cfg) {
+            return Some(kept);
+        }
+    }
+    ends
+}
+
+/// The span of a fit without the stretch at either end that is noise: where a curve follows
+/// the target and then runs on over noise (its one polynomial bent to the chance photons it
+/// met), the band beyond the turn holds photons at about chance's rate, not at the rate of the
+/// track before it. A stretch goes where both
+/// - its count is `1 / false_alarm` times likelier under chance's rate alone than under
+///   chance's plus the signal rate of the rest of the track (the rest's count over its pulses,
+///   less chance's), the rest holding at least half the band's photons; and
+/// - the rest's own curve, carried on over it, does not foretell its photons (`foretold`): a
+///   true end after a gap (clouds in a station's pass) lies where the rest says.
+///
+/// A short true end cannot be told from noise by the first and stays; a long one holds the
+/// track's rate and stays.
+fn kept_span(pass: &Pass, fit: &Piecewise, stronger: &[&Track], cfg: &Config) -> (f64, f64) {
+    let on: Vec<usize> = beside_in_band(pass, fit, stronger, cfg).collect();
+    let t = |k: usize| pass.t[on[k]];
+    let (mut lo, mut hi) = fit.span();
+    let per_pulse = pass.rho * 2.0 * band_half(cfg);
+    // ln(P(tail | chance) / P(tail | chance + signal)) for a tail of `n` photons over `pulses`,
+    // the rest holding `m` over `rest`.
+    let odds = |n: usize, pulses: f64, m: usize, rest: f64| {
+        let signal = (m as f64 / rest - per_pulse).max(0.0);
+        let (mu0, mu1) = (per_pulse * pulses, (per_pulse + signal) * pulses);
+        mu1 - mu0 - n as f64 * (mu1 / mu0).ln()
+    };
+    let threshold = -cfg.false_alarm.ln();
+    let keep = (cfg.max_degree + 2).max(on.len().div_ceil(2));
+    // The late end: kept through photon `k - 1`, the tail after it.
+    let late = (keep..on.len())
+        .map(|k| {
+            let tail = pass.pulses_in(t(k - 1), hi) - 1.0;
+            (odds(on.len() - k, tail, k, pass.pulses_in(lo, t(k - 1))), k)
+        })
+        .max_by(|x, y| x.0.total_cmp(&y.0).then(y.1.cmp(&x.1)));
+    let mut n = on.len();
+    if let Some((o, k)) = late {
+        if o > threshold && !foretold(pass, &on[..k], &on[k..], (t(k - 1), hi), cfg) {
+            hi = t(k - 1);
+            n = k;
+        }
+    }
+    let early = (keep.min(n)..n)
+        .map(|m| {
+            let k = n - m;
+            let tail = pass.pulses_in(lo, t(k)) - 1.0;
+            (odds(k, tail, m, pass.pulses_in(t(k), hi)), k)
+        })
+        .max_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    if let Some((o, k)) = early {
+        if o > threshold && !foretold(pass, &on[k..n], &on[..k], (lo, t(k)), cfg) {
+            lo = t(k);
+        }
+    }
+    (lo, hi)
+}
+
+/// Whether the track's fit through photons `rest` (time-ordered indices), carried on over the
+/// `tail`'s photons (those of the whole fit's band over `span`), finds more of them than chance
+/// puts in that band at the false-alarm probability: within the growth's candidate window of
+/// the prediction (six jitters, widened by its own spread, `sqrt(1 + leverage)`).
+fn foretold(pass: &Pass, rest: &[usize], tail: &[usize], (a, b): (f64, f64), cfg: &Config) -> bool {
+    let Some(fit) = track_fit(pass, rest, pass.model(cfg.max_degree)) else {
+        return false;
+    };
+    // The segment nearest the tail carries on over it.
+    let poly = &fit.segment(0.5 * (a + b)).fit.poly;
+    let n = (tail.iter())
+        .filter(|&&i| {
+            let widen = (1.0 + poly.leverage(pass.t[i])).sqrt();
+            (pass.r[i] - poly.eval(pass.t[i])).abs() <= 6.0 * cfg.jitter * widen
+        })
+        .count();
+    let mu = chance_in_band(pass, (a, b), cfg);
+    ln_poisson_tail(n as u64, mu) < cfg.false_alarm.ln()
+}
+
+/// A piecewise fit on `[lo, hi]` only.
+fn clipped(fit: Piecewise, (lo, hi): (f64, f64)) -> Piecewise {
+    let segments = (fit.segments.into_iter())
+        .filter(|s| s.t_end >= lo && s.t_start <= hi)
+        .map(|mut s| {
+            (s.t_start, s.t_end) = (s.t_start.max(lo), s.t_end.min(hi));
+            s
+        })
+        .collect();
+    Piecewise { segments }
 }
 
 /// Every method's last step: the polished trajectories, then the labels from their photons
@@ -1416,10 +1544,68 @@ pub(crate) mod tests {
         let count = |t: &Track| in_band_beside(&pass, &t.fit, &[], &cfg);
         assert!(count(&runs_on) > count(&target) + 100);
         let (ours, its) = (
-            explained(&pass, &target, &cfg),
-            explained(&pass, &runs_on, &cfg),
+            explained(&pass, &target.fit, &cfg),
+            explained(&pass, &runs_on.fit, &cfg),
         );
         assert!(ours > its + 100.0, "{ours} against {its}");
+    }
+
+    /// 40 s at 50 Hz, `noise` photons a pulse in a 5 m gate, a target's photons (P_s 0.5, 1 cm)
+    /// where it was `seen`, and its true curve over the whole pass.
+    fn seen_where(noise: f64, seen: impl Fn(f64) -> bool) -> (Pass, Piecewise) {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let truth = |t: f64| 2.0 + 0.05 * t - 0.001 * t * t;
+        let mut photons = Photons::default();
+        for k in 0..2000 {
+            let t = k as f64 / 50.0;
+            let n = noise.floor() as usize + usize::from(rng.gen_bool(noise.fract()));
+            for _ in 0..n {
+                photons.push(t, rng.gen_range(0.0..5.0));
+            }
+            if seen(t) && rng.gen_bool(0.5) {
+                let jitter = 0.01 * rng.sample::<f64, _>(rand_distr::StandardNormal);
+                photons.push(t, truth(t) + jitter);
+            }
+        }
+        let fit = curve(
+            (0..3).map(|k| 20.0 * k as f64).map(|t| (t, truth(t))),
+            (0.0, 39.98),
+        );
+        (Pass::new(&photons).unwrap(), fit)
+    }
+
+    #[test]
+    fn a_curve_that_runs_on_over_noise_is_cut_back_to_where_its_target_was_seen() {
+        // Ten noise photons a pulse: over the half where the target is gone (the second, then
+        // the first), the curve's band holds chance's photons alone; seen throughout, it is
+        // kept whole.
+        let cfg = Config::default();
+        let (pass, fit) = seen_where(10.0, |t| t < 20.0);
+        let (lo, hi) = kept_span(&pass, &fit, &[], &cfg);
+        assert_eq!(lo, 0.0);
+        // Within a second of it: the cut falls where the odds are best, with a few of the
+        // target's last photons.
+        assert!((19.0..20.0).contains(&hi), "{hi}");
+        let (pass, fit) = seen_where(10.0, |t| t >= 20.0);
+        let (lo, hi) = kept_span(&pass, &fit, &[], &cfg);
+        assert!((20.0..21.0).contains(&lo), "{lo}");
+        assert_eq!(hi, 39.98);
+        let (pass, fit) = seen_where(10.0, |_| true);
+        assert_eq!(kept_span(&pass, &fit, &[], &cfg), (0.0, 39.98));
+    }
+
+    #[test]
+    fn a_true_end_after_a_gap_stays_where_the_track_foretells_it() {
+        // A station's well-gated pass, a noise photon in 50 pulses: the target unseen from
+        // 20 s to 38 s. The last 2 s hold far fewer photons than the target's rate over the
+        // 18 s gap and more, but they lie where the first half's curve carries on to.
+        let cfg = Config::default();
+        let (pass, fit) = seen_where(0.02, |t| !(20.0..38.0).contains(&t));
+        assert_eq!(kept_span(&pass, &fit, &[], &cfg), (0.0, 39.98));
+        let on = || beside_in_band(&pass, &fit, &[], &cfg);
+        let rest: Vec<usize> = on().filter(|&i| pass.t[i] < 20.0).collect();
+        let tail: Vec<usize> = on().filter(|&i| pass.t[i] > 20.0).collect();
+        assert!(foretold(&pass, &rest, &tail, (20.0, 39.98), &cfg));
     }
 
     #[test]
