@@ -73,7 +73,9 @@ fn each_scenario_class_is_found() {
     // The cubic at -20 dB, its noise three times denser: the first half of the pass turns at
     // up to 0.07 m/s^2, which a quadratic grown over it cannot follow. Seeds 3 and 5 found
     // half of the track (F1 0.62 and 0.70) until the growth took a cubic term on strong
-    // evidence; now 0.93 and 0.94.
+    // evidence; now 0.93 and 0.94. Seed 18's one cubic followed the target over the pass's
+    // first half and ran on over noise (F1 0.58) until the noise at a track's ends was cut
+    // (docs/algorithm.md section 9); now 0.95.
     // At -25 dB it is beyond the windows' votes and turns faster than the track-before-detect
     // grid follows (docs/algorithm.md sections 9 and 10). With the window of 5.12 s, which the
     // pair budget refused while it estimated the pairs (seed 2: F1 0.23), each seed failed for
@@ -83,6 +85,7 @@ fn each_scenario_class_is_found() {
     let cubic = [
         (-20.0, 3),
         (-20.0, 5),
+        (-20.0, 18),
         (-25.0, 2),
         (-25.0, 19),
         (-25.0, 1),
