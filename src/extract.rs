@@ -635,9 +635,10 @@ fn adopt(
         // refinement: a segment that chance explains can still lie near the target and lead
         // its regrowth there.
         let cut = judged(pass, &track.fit, &[], cfg);
-        let judged = cut.as_ref().unwrap_or(&track.fit);
         let shared = members.iter().filter(|&&i| claimed[i]).count();
-        if shared * 2 >= members.len() || !significant(pass, judged, &[], cfg) {
+        if shared * 2 >= members.len()
+            || !significant(pass, cut.as_ref().unwrap_or(&track.fit), &[], cfg)
+        {
             continue;
         }
         if let Some(nulls) = nulls.as_deref_mut() {
