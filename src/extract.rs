@@ -849,8 +849,9 @@ fn settle(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cfg: &Confi
 ///
 /// Says whether a track was cut.
 fn prune(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, cfg: &Config) -> bool {
-    // Each as it is judged, without its chance ends: a curve that runs on over noise past the
-    // target gains chance photons the target's own track beside it does not.
+    // Each as it is judged (`judged`: without its chance ends and the noise at its ends): a
+    // curve that runs on over noise past the target gains chance photons the target's own
+    // track beside it does not.
     let strength: Vec<f64> = (found.iter())
         .map(|(_, t)| {
             let cut = judged(pass, &t.fit, &[], cfg);
