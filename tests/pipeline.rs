@@ -75,7 +75,10 @@ fn each_scenario_class_is_found() {
     // half of the track (F1 0.62 and 0.70) until the growth took a cubic term on strong
     // evidence; now 0.93 and 0.94. Seed 18's one cubic followed the target over the pass's
     // first half and ran on over noise (F1 0.58) until the noise at a track's ends was cut
-    // (docs/algorithm.md section 9); now 0.95.
+    // (docs/algorithm.md section 9); now 0.95. Seed 14's target was found as two tracks that
+    // were not merged (F1 0.77): one's ends had taken in seven noise photons, 4 to 27 cm off
+    // the target, and the joint fit through them erred by 2.2 cm against 7 mm alone. Fitted
+    // without the union's gross outliers, they merge: 0.93.
     // At -25 dB it is beyond the windows' votes and turns faster than the track-before-detect
     // grid follows (docs/algorithm.md sections 9 and 10). With the window of 5.12 s, which the
     // pair budget refused while it estimated the pairs (seed 2: F1 0.23), each seed failed for
@@ -86,6 +89,7 @@ fn each_scenario_class_is_found() {
         (-20.0, 3),
         (-20.0, 5),
         (-20.0, 18),
+        (-20.0, 14),
         (-25.0, 2),
         (-25.0, 19),
         (-25.0, 1),

@@ -322,20 +322,10 @@ fn clipped(fit: Piecewise, (lo, hi): (f64, f64)) -> Piecewise {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::extract::tests::curve;
+    use crate::extract::tests::{curve, track};
     use crate::photons::Photons;
     use crate::sim::{simulate, Scenario};
     use rand::{Rng, SeedableRng};
-
-    fn track(fit: Piecewise) -> Track {
-        Track {
-            fit,
-            photons: 0,
-            sigma: 0.005,
-            rate: 0.1,
-            band: 0.01,
-        }
-    }
 
     /// The photons within two jitters of a fit.
     fn on(pass: &Pass, fit: &Piecewise, cfg: &Config) -> Vec<usize> {
