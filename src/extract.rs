@@ -18,7 +18,7 @@ use crate::track_before_detect::{self, Nulls, Rigid, Search};
 use crate::vote::{
     partner_ranges, VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS, MAX_CURV,
 };
-use judge::{explained, judged, prune, significant};
+use judge::{chance_in_band, explained, judged, prune, significant};
 
 /// Every knob of the detector. The defaults are derived in `docs/algorithm.md`; none is tuned
 /// to a scenario.
@@ -508,8 +508,9 @@ fn rms(pass: &Pass, members: &[usize], fit: &Piecewise) -> f64 {
 /// without the union's gross outliers (`trimmed`): a fragment's end can bend onto a few noise
 /// photons beyond the target's, which its own fit follows and the other's does not (the crate's
 /// cubic at -20 dB, seed 14: seven such photons, 4 to 27 cm off the target, put the joint RMS at
-/// 2.2 cm against 7 mm alone). Each fragment must keep most of its photons in it: a fragment
-/// the trim takes as outliers lies off the other's curve, another target's.
+/// 2.2 cm against 7 mm alone). The trim may take no more photons from a fragment than chance
+/// puts in its band: a fragment of another target, or a joint fit that jumps from one target
+/// to another beside it, loses more.
 fn merge_fragments(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cfg: &Config) {
     let model = pass.model(cfg.max_degree);
     'again: loop {
@@ -519,14 +520,16 @@ fn merge_fragments(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cf
                 union.sort_unstable();
                 union.dedup();
                 let core = trimmed(pass, &union, model, cfg.jitter);
-                let most = |members: &[usize]| {
-                    2 * members
-                        .iter()
-                        .filter(|i| core.binary_search(i).is_ok())
-                        .count()
-                        > members.len()
+                // What the trim takes from a fragment must be noise its band took in, no more
+                // photons than chance puts there: more are a target's (the other fragment is
+                // another target's, or the joint fit jumped from this one's to one beside it).
+                let few = |(members, track): &(Vec<usize>, Track)| {
+                    let out = (members.iter())
+                        .filter(|i| core.binary_search(i).is_err())
+                        .count();
+                    out as f64 <= chance_in_band(pass, track.fit.span(), cfg)
                 };
-                if !most(&found[a].0) || !most(&found[b].0) {
+                if !few(&found[a]) || !few(&found[b]) {
                     continue;
                 }
                 let Some(joint) = track_fit(pass, &core, model) else {
@@ -1053,23 +1056,30 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn fragments_of_one_target_merge_past_noise_at_an_end_and_a_faint_crossing_stays() {
-        // 20 s at 50 Hz, a noise photon a pulse in a 10 m gate; a target seen on 30 % of the
-        // pulses, a fainter one crossing it on 5 % over 6-14 s. The first target found as two
-        // fragments, 0-8 s and 8-20 s, the second's fit starting on four noise photons 30 cm
-        // off the target (a fit that bent onto them at its end): they merge. The faint target,
-        // a fragment the trim of a joint fit would take as outliers, stays apart.
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+    fn fragments_of_one_target_merge_past_noise_at_an_end_and_other_targets_stay_apart() {
+        // 20 s at 50 Hz, two noise photons a pulse in a 10 m gate; a target seen on 30 % of the
+        // pulses, its twin 1.5 m beside it on as many, a fainter one crossing it on 5 % over
+        // 6-14 s. The first target found as two fragments, 0-8 s and 8-20 s, the second's fit
+        // starting on four noise photons 30 cm off the target (a fit that bent onto them at its
+        // end): they merge. The faint target, a fragment the trim of a joint fit takes as
+        // outliers, stays apart; so do the target over 0-13 s and its twin over 7-20 s, whose
+        // trimmed joint fit jumps from one to the other at 10 s.
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(4);
         let bright = |t: f64| 4.0 + 0.1 * t - 0.004 * t * t;
         let faint = |t: f64| bright(10.0) + 0.25 * (t - 10.0);
+        let twin = |t: f64| bright(t) + 1.5;
         let mut photons = Photons::default();
         for k in 0..1000 {
             let t = k as f64 / 50.0;
-            photons.push(t, rng.gen_range(0.0..10.0));
+            for _ in 0..2 {
+                photons.push(t, rng.gen_range(0.0..10.0));
+            }
             let jitter =
                 |rng: &mut rand_pcg::Pcg64| 0.01 * rng.sample::<f64, _>(rand_distr::StandardNormal);
-            if rng.gen_bool(0.3) {
-                photons.push(t, bright(t) + jitter(&mut rng));
+            for target in [&bright as &dyn Fn(f64) -> f64, &twin] {
+                if rng.gen_bool(0.3) {
+                    photons.push(t, target(t) + jitter(&mut rng));
+                }
             }
             if (6.0..14.0).contains(&t) && rng.gen_bool(0.05) {
                 photons.push(t, faint(t) + jitter(&mut rng));
@@ -1112,6 +1122,12 @@ pub(crate) mod tests {
         let mut found = vec![
             fragment(&[near(&bright, (0.0, 20.0), 0.0)], &[(0.0, 19.98)]),
             fragment(&[near(&faint, (6.0, 14.0), 0.0)], &[(6.0, 14.0)]),
+        ];
+        merge_fragments(&pass, &mut found, 0.64, &cfg);
+        assert_eq!(found.len(), 2);
+        let mut found = vec![
+            fragment(&[near(&bright, (0.0, 13.0), 0.0)], &[(0.0, 13.0)]),
+            fragment(&[near(&twin, (7.0, 20.0), 0.0)], &[(7.0, 19.98)]),
         ];
         merge_fragments(&pass, &mut found, 0.64, &cfg);
         assert_eq!(found.len(), 2);

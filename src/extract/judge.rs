@@ -83,7 +83,7 @@ pub(super) fn explained(pass: &Pass, fit: &Piecewise, cfg: &Config) -> f64 {
 }
 
 /// The noise photons expected in the significance band over `[a, b]`.
-fn chance_in_band(pass: &Pass, (a, b): (f64, f64), cfg: &Config) -> f64 {
+pub(super) fn chance_in_band(pass: &Pass, (a, b): (f64, f64), cfg: &Config) -> f64 {
     pass.rho * 2.0 * band_half(cfg) * pass.pulses_in(a, b)
 }
 
