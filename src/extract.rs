@@ -504,13 +504,13 @@ fn rms(pass: &Pass, members: &[usize], fit: &Piecewise) -> f64 {
 }
 
 /// One track is often found in fragments (a gap, a crossing): two tracks whose joint fit is
-/// about as tight as each alone are one, grown again from their union. The joint fit is made
-/// without the union's gross outliers (`trimmed`): a fragment's end can bend onto a few noise
-/// photons beyond the target's, which its own fit follows and the other's does not (the crate's
-/// cubic at -20 dB, seed 14: seven such photons, 4 to 27 cm off the target, put the joint RMS at
-/// 2.2 cm against 7 mm alone). The trim may take no more photons from a fragment than chance
-/// puts in its band: a fragment of another target, or a joint fit that jumps from one target
-/// to another beside it, loses more.
+/// about as tight as each alone are one, grown again from their union. Where the union's fit is
+/// not, it is tried again without the union's gross outliers (`trimmed`): a fragment's end can
+/// bend onto a few noise photons beyond the target's, which its own fit follows and the other's
+/// does not (the crate's cubic at -20 dB, seed 14: seven such photons, 4 to 27 cm off the
+/// target, put the joint RMS at 2.2 cm against 7 mm alone). The trim may take no more photons
+/// from a fragment than chance puts in its band: a fragment of another target, or a joint fit
+/// that jumps from one target to another beside it, loses more.
 fn merge_fragments(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cfg: &Config) {
     let model = pass.model(cfg.max_degree);
     'again: loop {
@@ -519,28 +519,29 @@ fn merge_fragments(pass: &Pass, found: &mut Vec<(Vec<usize>, Track)>, w: f64, cf
                 let mut union: Vec<usize> = found[a].0.iter().chain(&found[b].0).copied().collect();
                 union.sort_unstable();
                 union.dedup();
-                let core = trimmed(pass, &union, model, cfg.jitter);
-                // What the trim takes from a fragment must be noise its band took in, no more
-                // photons than chance puts there: more are a target's (the other fragment is
-                // another target's, or the joint fit jumped from this one's to one beside it).
-                let few = |(members, track): &(Vec<usize>, Track)| {
-                    let out = (members.iter())
-                        .filter(|i| core.binary_search(i).is_err())
-                        .count();
-                    out as f64 <= chance_in_band(pass, track.fit.span(), cfg)
-                };
-                if !few(&found[a]) || !few(&found[b]) {
-                    continue;
-                }
-                let Some(joint) = track_fit(pass, &core, model) else {
-                    continue;
-                };
                 let alone = rms(pass, &found[a].0, &found[a].1.fit).max(rms(
                     pass,
                     &found[b].0,
                     &found[b].1.fit,
                 ));
-                if rms(pass, &core, &joint) > 1.5 * alone {
+                let tight = |members: &[usize]| {
+                    track_fit(pass, members, model)
+                        .is_some_and(|joint| rms(pass, members, &joint) <= 1.5 * alone)
+                };
+                // What the trim takes from a fragment must be noise its band took in, no more
+                // photons than chance puts there: more are a target's (the other fragment is
+                // another target's, or the joint fit jumped from this one's to one beside it).
+                let trimmed_tight = || {
+                    let core = trimmed(pass, &union, model, cfg.jitter);
+                    let few = |(members, track): &(Vec<usize>, Track)| {
+                        let out = (members.iter())
+                            .filter(|i| core.binary_search(i).is_err())
+                            .count();
+                        out as f64 <= chance_in_band(pass, track.fit.span(), cfg)
+                    };
+                    few(&found[a]) && few(&found[b]) && tight(&core)
+                };
+                if !tight(&union) && !trimmed_tight() {
                     continue;
                 }
                 if let Some(merged) = grow(pass, &union, w, cfg) {
