@@ -9,13 +9,16 @@
 
 use criterion::{criterion_group, BenchmarkId, Criterion, Throughput};
 
-use vbspc::extract::Config;
-use vbspc::gpu::{Gpu, GpuVote};
-use vbspc::hough::{CpuHough, GpuHough};
+use vbspc::baselines::hough::cpu::CpuHough;
+use vbspc::baselines::hough::gpu::GpuHough;
+use vbspc::baselines::oc::Prediction;
+use vbspc::config::Config;
+use vbspc::gpu::Gpu;
 use vbspc::method::Method;
-use vbspc::oc::Prediction;
-use vbspc::sim::{simulate, Scenario};
-use vbspc::vote::CpuVote;
+use vbspc::sim::scenario::Scenario;
+use vbspc::sim::simulate;
+use vbspc::vote::cpu::CpuVote;
+use vbspc::vote::gpu::GpuVote;
 
 /// A 10 s, 1 kHz pass with about `n` photons.
 fn scene(n: usize) -> (Scenario, vbspc::sim::Simulation) {
@@ -112,7 +115,7 @@ fn track_before_detect(c: &mut Criterion) {
         let sim = simulate(&Scenario::preset(preset).unwrap());
         g.throughput(Throughput::Elements(sim.photons.len() as u64));
         g.bench_with_input(BenchmarkId::new("search", preset), &sim.photons, |b, p| {
-            b.iter(|| vbspc::track_before_detect::seed_of(p, &cfg).unwrap())
+            b.iter(|| vbspc::extract::track_before_detect::seed_of(p, &cfg).unwrap())
         });
     }
     g.finish();

@@ -5,8 +5,10 @@
 
 use criterion::{criterion_group, Criterion, Throughput};
 
-use vbspc::gpu::GpuVote;
-use vbspc::vote::{anchor_histograms, anchor_peak, CpuVote, VoteBackend, VoteInput, VoteParams};
+use vbspc::vote::cpu::CpuVote;
+use vbspc::vote::gpu::GpuVote;
+use vbspc::vote::reference::{anchor_histograms, anchor_peak};
+use vbspc::vote::spec::{VoteBackend, VoteInput, VoteParams};
 
 /// A 60 s, 1 kHz, -20 dB scene's worth of photons, quantised for a 0.4 s window.
 fn input() -> (VoteParams, VoteInput) {

@@ -8,10 +8,14 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::ValueEnum;
 
+use crate::baselines::hough::cpu::CpuHough;
+use crate::baselines::hough::gpu::GpuHough;
+use crate::baselines::hough::spec::HoughBackend;
 use crate::error::Result;
-use crate::gpu::{Gpu, GpuVote};
-use crate::hough::{CpuHough, GpuHough, HoughBackend};
-use crate::vote::{CpuVote, VoteBackend, VoteInput, VoteOutput, VoteParams};
+use crate::gpu::Gpu;
+use crate::vote::cpu::CpuVote;
+use crate::vote::gpu::GpuVote;
+use crate::vote::spec::{VoteBackend, VoteInput, VoteOutput, VoteParams};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Choice {
@@ -184,7 +188,7 @@ mod tests {
         let tq: Vec<i32> = (0..200).map(|i| i * 37).collect();
         let yq: Vec<i32> = (0..200).map(|i| (i * 7919) % 500 + i).collect();
         let anchor: Vec<u32> = (0..200).collect();
-        let part = crate::vote::partner_ranges(&tq, &anchor, params.half, params.min_dt);
+        let part = crate::vote::spec::partner_ranges(&tq, &anchor, params.half, params.min_dt);
         let input = VoteInput {
             tq,
             yq,

@@ -1,38 +1,27 @@
 //! vbspc: velocity-based sparse photon clustering (Liu et al.) for single-photon lidar.
 //!
-//! Data flows one way: input ([`table`], [`crd`]) -> [`photons::Photons`] -> the pass in time
-//! order, its gate's motion and noise density (`pass`) -> windows and votes ([`vote`], on the
-//! CPU or the GPU) -> core points, seeds and tracks ([`extract`], [`fit`], [`stats`];
-//! [`track_before_detect`] sums the evidence along whole tracks) -> polished trajectories and
-//! labels (`polish`) -> output files ([`output`]) -> figures ([`plot`]). Long tables go through
-//! [`blocks`]. [`sim`] and [`score`] make and judge synthetic passes. The baselines [`oc`] (O-C
-//! residuals) and [`hough`] (parametric Hough, on the CPU or the GPU) share the pass, the growth
-//! and fit of [`extract`] and the polish.
+//! Data flows one way, a folder a stage: files in ([`io`]) -> [`photons::Photons`] -> the pass
+//! in time order, its gate's motion and noise density -> windows and votes ([`vote`], on the CPU
+//! or the GPU, [`gpu`]) -> seeds, tracks and the whole-pass search ([`extract`], judged with
+//! [`stats`]) -> fits ([`fit`]) -> polished trajectories and labels -> files out ([`io`]) and
+//! figures ([`plot`]). Every knob is in [`config`]. The baselines ([`baselines`]: O-C residuals
+//! and the parametric Hough transform) share the pass and the back end of [`extract`]. [`jobs`]
+//! runs whole files, nights, studies and benchmarks; [`sim`] and [`score`] make and judge
+//! synthetic passes; [`backend`] and [`method`] choose what runs.
 
 pub mod backend;
-pub mod batch;
-pub mod bench;
-pub mod blocks;
-pub mod compare;
-pub mod crd;
+pub mod baselines;
+pub mod config;
 pub mod error;
 pub mod extract;
 pub mod fit;
 pub mod gpu;
-pub mod hough;
-pub mod job;
+pub mod io;
+pub mod jobs;
 pub mod method;
-pub mod oc;
-pub mod output;
-mod pass;
 pub mod photons;
 pub mod plot;
-mod polish;
 pub mod score;
-pub mod shared;
 pub mod sim;
 pub mod stats;
-pub mod study;
-pub mod table;
-pub mod track_before_detect;
 pub mod vote;

@@ -1,12 +1,15 @@
 //! The methods `extract` can run on a pass: VBSPC, and the two baselines it is compared with.
 //! All three share the pass preparation, the growth, the fit and the output formats.
 
+use crate::baselines::hough::extract_hough;
+use crate::baselines::hough::spec::HoughBackend;
+use crate::baselines::oc::{extract_oc, Prediction};
+use crate::config::Config;
 use crate::error::Result;
-use crate::extract::{extract, Config, Extraction};
-use crate::hough::{extract_hough, HoughBackend};
-use crate::oc::{extract_oc, Prediction};
+use crate::extract::search::extract;
+use crate::extract::track::Extraction;
 use crate::photons::Photons;
-use crate::vote::VoteBackend;
+use crate::vote::spec::VoteBackend;
 
 pub enum Method<'a> {
     Vbspc(&'a dyn VoteBackend),

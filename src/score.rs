@@ -5,9 +5,9 @@
 use serde::Serialize;
 
 use crate::fit::fit_poly;
-use crate::output::Trajectories;
+use crate::fit::horner;
+use crate::io::output::Trajectories;
 use crate::photons::Photons;
-use crate::sim::poly;
 
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
 pub struct Score {
@@ -78,7 +78,7 @@ pub fn with_trajectories(
             .collect();
         let t: Vec<f64> = idx.iter().map(|&i| photons.t[i]).collect();
         let r: Vec<f64> = idx.iter().map(|&i| photons.range[i]).collect();
-        let true_at = |x: f64| poly(c, x - t0);
+        let true_at = |x: f64| horner(c, x - t0);
         let rms = |e: Vec<f64>| {
             (!e.is_empty()).then(|| (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt())
         };
@@ -111,7 +111,7 @@ pub fn with_trajectories(
             .filter_map(|&x| {
                 segs.iter()
                     .find(|s| s.t_start - 1e-9 <= x && x <= s.t_end + 1e-9)
-                    .map(|s| poly(&s.coeffs, x - s.t0) - true_at(x))
+                    .map(|s| horner(&s.coeffs, x - s.t0) - true_at(x))
             })
             .collect();
         ours.push(rms(errs).unwrap_or(f64::INFINITY));

@@ -4,7 +4,7 @@
 
 use libfuzzer_sys::fuzz_target;
 use std::path::Path;
-use vbspc::crd;
+use vbspc::io::crd;
 
 fuzz_target!(|data: &[u8]| {
     let path = Path::new("fuzz.frd");

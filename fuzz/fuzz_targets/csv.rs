@@ -6,7 +6,7 @@ use std::path::Path;
 
 fuzz_target!(|data: &[u8]| {
     let path = Path::new("fuzz.csv");
-    match vbspc::table::parse_photons(path, data) {
+    match vbspc::io::table::parse_photons(path, data) {
         Ok(p) => assert!(!p.is_empty() && p.t.iter().chain(&p.range).all(|x| x.is_finite())),
         Err(e) => assert!(e.to_string().contains("fuzz.csv"), "{e}"),
     }

@@ -9,7 +9,7 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let path = Path::new("fuzz.toml");
-    match vbspc::study::Spec::parse(path, text) {
+    match vbspc::jobs::study::Spec::parse(path, text) {
         Ok(spec) => assert!(spec.points() >= 1),
         Err(e) => assert!(e.to_string().contains("fuzz.toml"), "{e}"),
     }

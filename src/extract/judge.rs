@@ -2,9 +2,11 @@
 //! 8 and 9): whether it is significant, which of its ends chance explains, and the pruning of
 //! the tracks found by both.
 
-use super::{track_fit, Config, Track};
+use crate::config::Config;
+use crate::extract::grow::track_fit;
+use crate::extract::pass::Pass;
+use crate::extract::track::Track;
 use crate::fit::{Piecewise, Segment};
-use crate::pass::Pass;
 use crate::stats::ln_poisson_tail;
 
 /// Is the track more than noise lines up by chance? Counted in a fixed band of twice the
@@ -322,9 +324,10 @@ fn clipped(fit: Piecewise, (lo, hi): (f64, f64)) -> Piecewise {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::extract::tests::{curve, track};
+    use crate::extract::testing::{curve, track};
     use crate::photons::Photons;
-    use crate::sim::{simulate, Scenario};
+    use crate::sim::scenario::Scenario;
+    use crate::sim::simulate;
     use rand::{Rng, SeedableRng};
 
     /// The photons within two jitters of a fit.

@@ -1,0 +1,72 @@
+//! The CPU accumulator: photons in parallel chunks, their votes summed.
+
+use rayon::prelude::*;
+
+use crate::baselines::hough::spec::{HoughBackend, HoughParams};
+use crate::error::Result;
+
+/// The reference: curvature slabs in parallel, each owned by one thread (no atomics needed).
+pub struct CpuHough;
+
+impl HoughBackend for CpuHough {
+    fn name(&self) -> String {
+        "cpu".into()
+    }
+
+    fn accumulate(&self, p: &HoughParams, u: &[i32], y: &[i32]) -> Result<Vec<u32>> {
+        let slab = p.n_b as usize * p.n_c as usize;
+        let mut acc = vec![0u32; p.cells()];
+        acc.par_chunks_mut(slab).enumerate().for_each(|(i, s)| {
+            for (&u, &y) in u.iter().zip(y) {
+                for j in 0..p.n_b {
+                    if let Some(k) = p.bin(i as u32, j, u, y) {
+                        s[j as usize * p.n_c as usize + k] += 1;
+                    }
+                }
+            }
+        });
+        Ok(acc)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_photon_on_a_parabola_votes_for_its_cell() {
+        let p = HoughParams {
+            n_a: 21,
+            n_b: 21,
+            n_c: 11,
+            n_photons: 0,
+            a0: -1000,
+            da: 100,
+            b0: -1000,
+            db: 100,
+            c0: 0,
+            cw: 100,
+            _pad: [0; 2],
+        };
+        // y = 550 + 300 u - 200 u^2 at u = 0.5 (U = 512): 650.
+        assert_eq!(p.bin(8, 13, 512, 650), Some(5));
+        assert_eq!(p.bin(8, 13, 512, 650 + 1200), None);
+        let acc = CpuHough.accumulate(&p, &[512, -512], &[650, 350]).unwrap();
+        let total: usize = acc.iter().map(|&v| v as usize).sum();
+        assert_eq!(total, 2 * 21 * 21 - missing(&p));
+        assert_eq!(acc[(8 * 21 + 13) * 11 + 5], 2);
+    }
+
+    /// Votes that fall outside the intercept range, for the two test photons.
+    fn missing(p: &HoughParams) -> usize {
+        let mut m = 0;
+        for (u, y) in [(512, 650), (-512, 350)] {
+            for i in 0..p.n_a {
+                for j in 0..p.n_b {
+                    m += p.bin(i, j, u, y).is_none() as usize;
+                }
+            }
+        }
+        m
+    }
+}

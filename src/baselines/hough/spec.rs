@@ -1,0 +1,47 @@
+//! The accumulator's integer semantics and the backend trait its CPU and GPU twins implement
+//! (`cpu`, `gpu`), so that their accumulators are identical.
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::error::Result;
+use crate::vote::spec::floor_div;
+
+/// Accumulator parameters, shared verbatim with the shader as a uniform.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
+pub struct HoughParams {
+    pub n_a: u32,
+    pub n_b: u32,
+    pub n_c: u32,
+    pub n_photons: u32,
+    pub a0: i32,
+    pub da: i32,
+    pub b0: i32,
+    pub db: i32,
+    pub c0: i32,
+    pub cw: i32,
+    pub _pad: [u32; 2],
+}
+
+impl HoughParams {
+    pub fn cells(&self) -> usize {
+        self.n_a as usize * self.n_b as usize * self.n_c as usize
+    }
+
+    /// The intercept bin photon `(u, y)` votes for in cell `(i, j)`, if inside the grid.
+    #[inline]
+    pub fn bin(&self, i: u32, j: u32, u: i32, y: i32) -> Option<usize> {
+        let a = self.a0 + i as i32 * self.da;
+        let b = self.b0 + j as i32 * self.db;
+        let c = y - ((((a * u) >> 10) * u) >> 10) - ((b * u) >> 10);
+        let k = floor_div(c - self.c0, self.cw);
+        (0..self.n_c as i32).contains(&k).then_some(k as usize)
+    }
+}
+
+/// Where the accumulator is filled.
+pub trait HoughBackend: Sync {
+    fn name(&self) -> String;
+    /// The accumulator, `(i * n_b + j) * n_c + k`, of the photons `(u, y)`.
+    fn accumulate(&self, p: &HoughParams, u: &[i32], y: &[i32]) -> Result<Vec<u32>>;
+}

@@ -1,0 +1,21 @@
+//! VBSPC for one pass, end to end, one file a stage: the time-ordered pass (`pass`) -> one
+//! window's quantised photons and votes (`window`) -> seeds (`seeds`) -> grown and fitted
+//! tracks (`grow`), judged against chance (`judge`), adopted (`adopt`), merged (`merge`),
+//! settled (`settle`) -> the whole-pass search for faint tracks (`track_before_detect`) ->
+//! polished fits and labels (`polish`); `search` drives them. `docs/algorithm.md` states every
+//! step and default.
+
+mod adopt;
+mod grow;
+mod judge;
+mod merge;
+pub(crate) mod pass;
+mod polish;
+pub mod search;
+mod seeds;
+mod settle;
+#[cfg(test)]
+mod testing;
+pub mod track;
+pub mod track_before_detect;
+mod window;

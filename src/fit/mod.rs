@@ -1,0 +1,642 @@
+//! Weighted least-squares polynomials (nalgebra), degree by BIC, and piecewise fits that split a
+//! segment while its residuals show structure the jitter alone cannot explain.
+//!
+//! Times are shifted to the segment's centre and scaled to [-1, 1], ranges shifted by their
+//! weighted mean, so a cubic over minutes at lunar range keeps its millimetres in f64.
+//!
+//! A range measured from a station is the length of a relative position that moves almost
+//! polynomially, so its square is close to a polynomial where the range itself is not (a LEO pass
+//! near closest approach). The squared model fits `u = (R^2 - r0^2) / (2 r0)` (metres, about
+//! `R - r0`) and evaluates `R = sqrt(r0^2 + 2 r0 u)`; growth lets BIC pick it per segment.
+
+use nalgebra::{DMatrix, DVector};
+
+/// `sum coeffs[i] x^i` by Horner's rule: a trajectory segment of TRAJ.json, or a scenario's
+/// true polynomial, at `x = t - t0`.
+pub fn horner(coeffs: &[f64], x: f64) -> f64 {
+    coeffs.iter().rev().fold(0.0, |acc, &c| acc * x + c)
+}
+
+/// A polynomial `u = sum c_i x^i` in scaled time `x = (t - t0) / scale`, with the covariance of
+/// its coefficients per unit variance (for prediction bands): range `r0 + u`, or in the squared
+/// model (see the module doc) `sqrt(r0^2 + 2 r0 u)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Poly {
+    pub t0: f64,
+    pub scale: f64,
+    pub r0: f64,
+    pub c: Vec<f64>,
+    /// (X^T W X)^-1, row-major, `c.len()^2` entries.
+    pub cov: Vec<f64>,
+    /// The sum of `cov`'s magnitudes, for [`Poly::leverage_bound`].
+    pub cov_abs: f64,
+    pub squared: bool,
+}
+
+impl Poly {
+    fn u(&self, t: f64) -> f64 {
+        let x = (t - self.t0) / self.scale;
+        self.c.iter().rev().fold(0.0, |acc, &a| acc * x + a)
+    }
+
+    /// `sqrt(1 + 2 u / r0)` = R / r0 in the squared model (1 otherwise); never below a
+    /// millionth, where an extrapolation would pass through the station.
+    fn stretch(&self, u: f64) -> f64 {
+        if self.squared {
+            (1.0 + 2.0 * u / self.r0).max(1e-12).sqrt()
+        } else {
+            1.0
+        }
+    }
+
+    pub fn eval(&self, t: f64) -> f64 {
+        let u = self.u(t);
+        // r0 + 2u / (1 + sqrt(1 + 2u / r0)) is sqrt(r0^2 + 2 r0 u) without the cancellation.
+        self.r0 + 2.0 * u / (1.0 + self.stretch(u))
+    }
+
+    /// Variance of the fitted value at `t`, per unit noise variance.
+    pub fn leverage(&self, t: f64) -> f64 {
+        // dR/du = r0 / R carries the squared model's variance over to the range.
+        let slope = 1.0 / self.stretch(self.u(t));
+        let x = (t - self.t0) / self.scale;
+        let n = self.c.len();
+        // On the stack where it fits: this runs for every photon near a growing track.
+        let (mut stack, mut heap) = ([0.0; 8], Vec::new());
+        let phi: &mut [f64] = if n <= stack.len() {
+            &mut stack[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap
+        };
+        for (i, p) in phi.iter_mut().enumerate() {
+            *p = x.powi(i as i32);
+        }
+        let mut v = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                v += phi[i] * self.cov[i * n + j] * phi[j];
+            }
+        }
+        v.max(0.0) * slope * slope
+    }
+
+    /// An upper bound on [`Poly::leverage`] at `t`, a few products: with `m = max(1, |x|)`
+    /// every `|x^i| <= m^i`, so the quadratic form is at most `cov_abs * m^(2 (n - 1))`. A
+    /// residual beyond what this bound could excuse need not have its leverage computed.
+    pub fn leverage_bound(&self, t: f64) -> f64 {
+        let slope = 1.0 / self.stretch(self.u(t));
+        let m = ((t - self.t0) / self.scale).abs().max(1.0);
+        let mut v = self.cov_abs;
+        for _ in 1..self.c.len() {
+            v *= m * m;
+        }
+        v * slope * slope
+    }
+
+    /// Coefficients of `R(t) = sum a_i (t - t0)^i` in SI units; the range model only (the
+    /// written trajectories are fitted in it).
+    pub fn si_coeffs(&self) -> Vec<f64> {
+        debug_assert!(!self.squared);
+        let mut a: Vec<f64> = self
+            .c
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| c / self.scale.powi(i as i32))
+            .collect();
+        a[0] += self.r0;
+        a
+    }
+
+    pub fn degree(&self) -> usize {
+        self.c.len() - 1
+    }
+}
+
+/// A fit and its weighted residual sum of squares over `n` points (sum of weights `w_sum`).
+#[derive(Clone, Debug)]
+pub struct Fit {
+    pub poly: Poly,
+    pub rss: f64,
+    pub w_sum: f64,
+    pub n: usize,
+}
+
+impl Fit {
+    /// Residual variance with the fitted parameters' degrees of freedom removed.
+    pub fn variance(&self) -> f64 {
+        let dof = self.w_sum - self.poly.c.len() as f64;
+        if dof > 0.0 {
+            self.rss / dof
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    fn bic(&self) -> f64 {
+        let n = self.w_sum.max(1.0);
+        n * (self.rss / n).max(1e-300).ln() + self.poly.c.len() as f64 * n.ln()
+    }
+}
+
+/// Weighted least squares of degree `deg`, of the range or (`squared`) of the squared model;
+/// `None` when there are too few points, the normal matrix is singular (all points at one
+/// epoch) or, for the squared model, a range is not positive. `rss` is in range units for both.
+pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize, squared: bool) -> Option<Fit> {
+    let n = t.len();
+    let wt = |i: usize| w.map_or(1.0, |w| w[i]);
+    let w_sum: f64 = (0..n).map(wt).sum();
+    if n <= deg || w_sum <= deg as f64 || (squared && r.iter().any(|&x| x <= 0.0)) {
+        return None;
+    }
+    let (tmin, tmax) = t
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    let t0 = 0.5 * (tmin + tmax);
+    let scale = (0.5 * (tmax - tmin)).max(1e-9);
+    let r0 = (0..n).map(|i| wt(i) * r[i]).sum::<f64>() / w_sum;
+    // The squared model's u has the spread of the range times R / r0: weights (r0 / R)^2 keep
+    // every photon's say.
+    let target = |i: usize| {
+        if squared {
+            (r[i] - r0) * (r[i] + r0) / (2.0 * r0)
+        } else {
+            r[i] - r0
+        }
+    };
+    let weight = |i: usize| {
+        if squared {
+            wt(i) * (r0 / r[i]).powi(2)
+        } else {
+            wt(i)
+        }
+    };
+    let m = deg + 1;
+    let mut ata = DMatrix::<f64>::zeros(m, m);
+    let mut atb = DVector::<f64>::zeros(m);
+    let mut phi = vec![0.0; m];
+    for (i, &ti) in t.iter().enumerate() {
+        let x = (ti - t0) / scale;
+        let (u, wi) = (target(i), weight(i));
+        phi[0] = 1.0;
+        for k in 1..m {
+            phi[k] = phi[k - 1] * x;
+        }
+        for a in 0..m {
+            atb[a] += wi * phi[a] * u;
+            for b in 0..m {
+                ata[(a, b)] += wi * phi[a] * phi[b];
+            }
+        }
+    }
+    let inv = ata.try_inverse()?;
+    let c = &inv * atb;
+    if c.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let poly = Poly {
+        t0,
+        scale,
+        r0,
+        c: c.iter().copied().collect(),
+        cov: inv.transpose().iter().copied().collect(),
+        cov_abs: inv.iter().map(|v| v.abs()).sum(),
+        squared,
+    };
+    let rss = (0..n)
+        .map(|i| wt(i) * (r[i] - poly.eval(t[i])).powi(2))
+        .sum();
+    Some(Fit {
+        poly,
+        rss,
+        w_sum,
+        n,
+    })
+}
+
+/// "Strong" evidence on Kass and Raftery's scale, for [`Model::evidence`]: smallest-BIC
+/// alone takes a chance term now and then (on the acceptance mirror's -20 dB quadratic, a cubic
+/// even from the true photons alone), and a spurious term costs the ends of a trajectory most.
+pub const STRONG_EVIDENCE: f64 = 6.0;
+
+/// Degrees the squared model may take beyond the range model's largest. A pass's squared
+/// range is a quadratic for a straight, uniform flight; the orbit's curvature and the
+/// Earth's turning add small terms of higher order, which over minutes reach centimetres
+/// (a 270 s MLRS Stella pass, its station's flags: squared quartic 1.6 cm RMS, quintic 1.26,
+/// sextic 1.19).
+const ORBIT_TERMS: usize = 2;
+
+/// The shortest span (s) that earns those terms. The squared quartic's coefficient is about
+/// `omega^2 v^2 / (6 R)` (orbital rate `omega`, speed `v`, range `R`): 4e-6 m/s^4 for a LEO
+/// object at 1000 km, whose best squared cubic then errs by a centimetre over 24 s (51 s for
+/// LAGEOS); over shorter spans the extra terms could only follow noise.
+const ORBIT_SPAN: f64 = 20.0;
+
+/// Which polynomials a fit may take: any degree up to `free` by the smallest BIC, one above
+/// `free` (up to `max`) only where it beats the lower degrees' BIC by `evidence`; of each degree
+/// the range model, or (`squared`) the squared model where it fits much better. Over an
+/// orbital span (`ORBIT_SPAN`) the squared model may go `ORBIT_TERMS` degrees beyond `max`,
+/// each on strong evidence.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Model {
+    pub max: usize,
+    pub free: usize,
+    pub evidence: f64,
+    pub squared: bool,
+}
+
+impl Model {
+    /// The range model, every degree up to `max` by the smallest BIC.
+    pub fn upto(max: usize) -> Model {
+        Model {
+            max,
+            free: max,
+            evidence: 0.0,
+            squared: false,
+        }
+    }
+}
+
+/// The fit [`Model`] picks: the lowest degree that no allowed higher degree beats.
+pub fn fit_bic(t: &[f64], r: &[f64], w: Option<&[f64]>, model: Model) -> Option<Fit> {
+    let mut best: Option<Fit> = None;
+    let span =
+        t.iter().fold(f64::MIN, |a, &b| a.max(b)) - t.iter().fold(f64::MAX, |a, &b| a.min(b));
+    let top = model.max
+        + if model.squared && span >= ORBIT_SPAN {
+            ORBIT_TERMS
+        } else {
+            0
+        };
+    for d in 0..=top {
+        let range = (d <= model.max)
+            .then(|| fit_poly(t, r, w, d, false))
+            .flatten();
+        let squared = model.squared.then(|| fit_poly(t, r, w, d, true)).flatten();
+        // The squared model stands in for the range model of its degree on strong evidence
+        // only: where the range is a polynomial, chance alone must not swap their extrapolations.
+        let fit = match (range, squared) {
+            (Some(a), Some(b)) if b.bic() < a.bic() - STRONG_EVIDENCE => b,
+            (a, b) => match a.or(b) {
+                Some(f) => f,
+                None => continue,
+            },
+        };
+        let margin = if d > model.max {
+            model.evidence.max(STRONG_EVIDENCE)
+        } else if d > model.free {
+            model.evidence
+        } else {
+            0.0
+        };
+        if best.as_ref().is_none_or(|b| fit.bic() < b.bic() - margin) {
+            best = Some(fit);
+        }
+    }
+    best
+}
+
+/// One piece of a piecewise fit, valid on `[t_start, t_end]`.
+#[derive(Clone, Debug)]
+pub struct Segment {
+    pub t_start: f64,
+    pub t_end: f64,
+    pub fit: Fit,
+}
+
+/// Consecutive segments in time order.
+#[derive(Clone, Debug, Default)]
+pub struct Piecewise {
+    pub segments: Vec<Segment>,
+}
+
+impl Piecewise {
+    /// The segment covering `t`, or the nearest one (extrapolation).
+    pub fn segment(&self, t: f64) -> &Segment {
+        let i = self.segments.partition_point(|s| s.t_end < t);
+        let i = i.min(self.segments.len() - 1);
+        if i > 0 && t < self.segments[i].t_start {
+            let prev = &self.segments[i - 1];
+            if t - prev.t_end < self.segments[i].t_start - t {
+                return prev;
+            }
+        }
+        &self.segments[i]
+    }
+
+    pub fn eval(&self, t: f64) -> f64 {
+        self.segment(t).fit.poly.eval(t)
+    }
+
+    pub fn span(&self) -> (f64, f64) {
+        (
+            self.segments[0].t_start,
+            self.segments[self.segments.len() - 1].t_end,
+        )
+    }
+}
+
+/// Noise variance from successive differences of time-sorted residuals: a smooth misfit
+/// cancels in the differences, so comparing it with the fit's variance reveals the misfit.
+fn difference_variance(res: &[f64]) -> f64 {
+    if res.len() < 3 {
+        return f64::INFINITY;
+    }
+    let s: f64 = res.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum();
+    s / (2.0 * (res.len() - 1) as f64)
+}
+
+/// Piecewise polynomial fit of time-sorted points: each segment's polynomial as `model` allows;
+/// a segment with at least `2 * min_n` points is halved while its residual variance exceeds the
+/// successive-difference variance by more than chance allows.
+pub fn fit_piecewise(
+    t: &[f64],
+    r: &[f64],
+    w: Option<&[f64]>,
+    model: Model,
+    min_n: usize,
+) -> Option<Piecewise> {
+    let mut segments = Vec::new();
+    split(t, r, w, (model, min_n.max(model.max + 2)), &mut segments);
+    (!segments.is_empty()).then_some(Piecewise { segments })
+}
+
+fn split(t: &[f64], r: &[f64], w: Option<&[f64]>, spec: (Model, usize), out: &mut Vec<Segment>) {
+    let (model, min_n) = spec;
+    let Some(fit) = fit_bic(t, r, w, model) else {
+        return;
+    };
+    let n = t.len();
+    if n >= 2 * min_n {
+        let res: Vec<f64> = (0..n).map(|i| r[i] - fit.poly.eval(t[i])).collect();
+        let dv = difference_variance(&res);
+        let misfit = fit.variance() > dv * (1.0 + 4.0 / (n as f64).sqrt());
+        // Cut at the middle epoch, never inside a pulse.
+        let mid = 0.5 * (t[0] + t[n - 1]);
+        let cut = t.partition_point(|&x| x < mid);
+        if misfit && cut >= min_n && n - cut >= min_n {
+            let ws = |a: usize, b: usize| w.map(|w| &w[a..b]);
+            split(&t[..cut], &r[..cut], ws(0, cut), spec, out);
+            split(&t[cut..], &r[cut..], ws(cut, n), spec, out);
+            return;
+        }
+    }
+    out.push(Segment {
+        t_start: t[0],
+        t_end: t[n - 1],
+        fit,
+    });
+}
+
+/// The same trajectory in the range model only, as it is written out: each squared-model
+/// segment replaced by range polynomials of degree `max_deg` that follow it to within a tenth of
+/// a millimetre, halved until they do; each piece counts the fit's own photons `(t, r, w)` inside
+/// it and their residuals.
+pub fn in_range_model(p: &Piecewise, data: (&[f64], &[f64], &[f64]), max_deg: usize) -> Piecewise {
+    let mut segments = Vec::new();
+    for s in &p.segments {
+        if s.fit.poly.squared {
+            // Pieces are half-open, [a, b), but the last holds the segment's last photon.
+            let end = s.t_end.next_up();
+            follow(&s.fit.poly, (s.t_start, end), data, max_deg, &mut segments);
+            if let Some(last) = segments.last_mut() {
+                last.t_end = s.t_end;
+            }
+        } else {
+            segments.push(s.clone());
+        }
+    }
+    Piecewise { segments }
+}
+
+fn follow(
+    model: &Poly,
+    (a, b): (f64, f64),
+    data: (&[f64], &[f64], &[f64]),
+    max_deg: usize,
+    out: &mut Vec<Segment>,
+) {
+    const SAMPLES: usize = 64;
+    const TOLERANCE: f64 = 1e-4;
+    let ts: Vec<f64> = (0..SAMPLES)
+        .map(|k| a + (b - a) * k as f64 / (SAMPLES - 1) as f64)
+        .collect();
+    let rs: Vec<f64> = ts.iter().map(|&x| model.eval(x)).collect();
+    let deg = if b - a > 1e-6 { max_deg } else { 0 };
+    let Some(mut fit) = fit_poly(&ts, &rs, None, deg, false) else {
+        return;
+    };
+    let worst = ts
+        .iter()
+        .zip(&rs)
+        .map(|(&x, &y)| (fit.poly.eval(x) - y).abs())
+        .fold(0.0, f64::max);
+    if worst > TOLERANCE && b - a > 1e-3 {
+        let mid = 0.5 * (a + b);
+        follow(model, (a, mid), data, max_deg, out);
+        follow(model, (mid, b), data, max_deg, out);
+        return;
+    }
+    let (t, r, w) = data;
+    let inside: Vec<usize> = (0..t.len()).filter(|&i| a <= t[i] && t[i] < b).collect();
+    fit.n = inside.len();
+    fit.w_sum = inside.iter().map(|&i| w[i]).sum();
+    fit.rss = inside
+        .iter()
+        .map(|&i| w[i] * (r[i] - fit.poly.eval(t[i])).powi(2))
+        .sum();
+    out.push(Segment {
+        t_start: a,
+        t_end: b,
+        fit,
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn horner_evaluates_coefficients_lowest_first() {
+        assert_eq!(horner(&[], 3.0), 0.0);
+        assert_eq!(horner(&[1.0, 2.0, 3.0], 2.0), 1.0 + 4.0 + 12.0);
+    }
+
+    #[test]
+    fn recovers_a_cubic_exactly_at_lunar_range() {
+        let t: Vec<f64> = (0..200).map(|k| 1000.0 + k as f64 * 0.1).collect();
+        let truth = |x: f64| {
+            3.9e8 + 300.0 * (x - 1005.0) + 0.01 * (x - 1005.0).powi(2) - 1e-4 * (x - 1005.0).powi(3)
+        };
+        let r: Vec<f64> = t.iter().map(|&x| truth(x)).collect();
+        let f = fit_poly(&t, &r, None, 3, false).unwrap();
+        for &x in &t {
+            assert!((f.poly.eval(x) - truth(x)).abs() < 1e-5);
+        }
+        let a = f.poly.si_coeffs();
+        let at = |x: f64| {
+            a.iter()
+                .rev()
+                .fold(0.0, |acc, &c| acc * (x - f.poly.t0) + c)
+        };
+        assert!((at(1003.0) - truth(1003.0)).abs() < 1e-4);
+    }
+
+    /// `n` epochs `dt` apart and `truth` plus deterministic pseudo-noise of up to `amplitude`.
+    fn sampled(
+        n: usize,
+        dt: f64,
+        amplitude: f64,
+        truth: impl Fn(f64) -> f64,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+        let noise = |k: usize| amplitude * ((k as f64 * 12.9898).sin() * 43758.5453).fract();
+        let r = t
+            .iter()
+            .enumerate()
+            .map(|(k, &x)| truth(x) + noise(k))
+            .collect();
+        (t, r)
+    }
+
+    #[test]
+    fn bic_prefers_the_true_degree() {
+        let (t, r) = sampled(400, 0.05, 0.005, |x| 14.0 - 0.3 * x + 0.012 * x * x);
+        let f = fit_bic(&t, &r, None, Model::upto(3)).unwrap();
+        assert_eq!(f.poly.degree(), 2);
+    }
+
+    #[test]
+    fn a_long_curve_is_split_into_adequate_segments() {
+        let t: Vec<f64> = (0..3000).map(|k| k as f64 * 0.2).collect();
+        let r: Vec<f64> = t.iter().map(|&x| 6e6 * (x / 300.0).cos()).collect();
+        let p = fit_piecewise(&t, &r, None, Model::upto(3), 20).unwrap();
+        assert!(p.segments.len() > 1);
+        let worst = t
+            .iter()
+            .zip(&r)
+            .map(|(&x, &y)| (p.eval(x) - y).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 0.05, "worst residual {worst}");
+    }
+
+    #[test]
+    fn a_pass_overhead_is_a_quadratic_in_the_squared_model_and_written_in_range() {
+        // Straight relative motion at 7 km/s past a closest approach of 800 km: R^2 is exactly
+        // quadratic in t, R is not a low polynomial at all.
+        let t: Vec<f64> = (0..120).map(|k| -30.0 + k as f64 * 0.5).collect();
+        let truth = |x: f64| (8e5f64.powi(2) + (7e3 * x).powi(2)).sqrt();
+        let r: Vec<f64> = t.iter().map(|&x| truth(x)).collect();
+        let model = Model {
+            squared: true,
+            ..Model::upto(3)
+        };
+        let f = fit_bic(&t, &r, None, model).unwrap();
+        assert!(f.poly.squared && f.poly.degree() == 2);
+        // It extrapolates: 10 s past the data, within a millimetre.
+        assert!((f.poly.eval(40.0) - truth(40.0)).abs() < 1e-3);
+        let range = fit_bic(&t, &r, None, Model::upto(3)).unwrap();
+        assert!((range.rss / t.len() as f64).sqrt() > 1.0);
+        // Written out in range polynomials, it still follows the truth to 0.1 mm, and every
+        // photon is counted once.
+        let pw = Piecewise {
+            segments: vec![Segment {
+                t_start: t[0],
+                t_end: t[t.len() - 1],
+                fit: f,
+            }],
+        };
+        let w = vec![1.0; t.len()];
+        let out = in_range_model(&pw, (&t, &r, &w), 3);
+        assert!(out.segments.len() > 1);
+        assert!(out.segments.iter().all(|s| !s.fit.poly.squared));
+        assert_eq!(out.segments.iter().map(|s| s.fit.n).sum::<usize>(), t.len());
+        assert_eq!(out.span(), (t[0], t[t.len() - 1]));
+        for &x in &t {
+            assert!((out.eval(x) - truth(x)).abs() < 1.5e-4, "at {x}");
+        }
+    }
+
+    #[test]
+    fn a_long_orbital_pass_earns_higher_squared_terms_and_bridges_its_gap() {
+        // A circular orbit 1000 km up, its plane 10 degrees off the station, seen from 60 to
+        // 200 s after closest approach (1.56e6 to 2.4e6 m) at 10 Hz, 5 mm of noise, nothing
+        // seen from 110 to 150 s.
+        let (rs, re, tilt) = (7.378e6f64, 6.378e6f64, 10f64.to_radians());
+        let omega = (3.986e14 / rs.powi(3)).sqrt();
+        let truth = |x: f64| {
+            let (s, c) = (omega * x).sin_cos();
+            let p = [rs * s, rs * c * tilt.sin(), rs * c * tilt.cos() - re];
+            p.iter().map(|v| v * v).sum::<f64>().sqrt()
+        };
+        let (t, r) = sampled(1400, 0.1, 0.005, |x| truth(60.0 + x));
+        let t: Vec<f64> = t.iter().map(|x| 60.0 + x).collect();
+        let keep: Vec<usize> = (0..t.len())
+            .filter(|&i| (t[i] - 130.0).abs() >= 20.0)
+            .collect();
+        let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        let model = Model {
+            squared: true,
+            ..Model::upto(3)
+        };
+        let f = fit_bic(&pick(&t), &pick(&r), None, model).unwrap();
+        assert!(
+            f.poly.squared && f.poly.degree() > 3,
+            "degree {}",
+            f.poly.degree()
+        );
+        for x in [110.0, 120.0, 130.0, 140.0, 150.0] {
+            let e = f.poly.eval(x) - truth(x);
+            assert!(e.abs() < 0.01, "{e} m at {x} s");
+        }
+        // Over 15 s the squared cubic is within a millimetre: no more terms.
+        let short: Vec<usize> = (0..150).collect();
+        let pick = |v: &[f64]| short.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        let f = fit_bic(&pick(&t), &pick(&r), None, model).unwrap();
+        assert!(f.poly.degree() <= 3);
+    }
+
+    #[test]
+    fn the_squared_model_needs_strong_evidence_to_replace_a_polynomial_range() {
+        let (t, r) = sampled(300, 0.1, 0.01, |x| 1.6e6 + 2900.0 * x + 18.0 * x * x);
+        let model = Model {
+            squared: true,
+            ..Model::upto(3)
+        };
+        assert!(!fit_bic(&t, &r, None, model).unwrap().poly.squared);
+    }
+
+    #[test]
+    fn the_leverage_bound_holds_inside_and_far_beyond_the_span() {
+        // A LEO-like pass: the squared model's slope and degrees up to five, weighted.
+        let (t, r) = sampled(300, 0.1, 0.01, |x| 1.2e6 + 6e3 * x + 40.0 * x * x);
+        let w: Vec<f64> = (0..t.len()).map(|k| 0.5 + (k % 7) as f64 / 7.0).collect();
+        for deg in 0..=5 {
+            for squared in [false, true] {
+                let p = fit_poly(&t, &r, Some(&w), deg, squared).unwrap().poly;
+                let mut inside: f64 = 0.0;
+                for k in -600..=900 {
+                    let x = k as f64 * 0.1;
+                    let (lev, bound) = (p.leverage(x), p.leverage_bound(x));
+                    assert!(
+                        lev <= bound,
+                        "degree {deg} squared {squared} at {x}: {lev} > {bound}"
+                    );
+                    if (0.0..=29.9).contains(&x) {
+                        inside = inside.max(bound);
+                    }
+                }
+                // Worth it: inside the span the band it passes is at most 1.3 times the exact
+                // one up to the cubic (the range model's highest; 1.22 here), 5 beyond (4.5).
+                let most = if deg <= 3 { 1.3 } else { 5.0 };
+                assert!((1.0 + inside).sqrt() < most, "degree {deg}: {inside}");
+            }
+        }
+    }
+
+    #[test]
+    fn too_few_points_give_no_fit() {
+        assert!(fit_poly(&[1.0, 2.0], &[1.0, 2.0], None, 2, false).is_none());
+        assert!(fit_poly(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0], None, 1, false).is_none());
+    }
+}

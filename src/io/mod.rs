@@ -1,0 +1,6 @@
+//! Files in and out: photon tables (`table`), ILRS CRD full-rate files (`crd`), and the labels
+//! and trajectories written (`output`).
+
+pub mod crd;
+pub mod output;
+pub mod table;

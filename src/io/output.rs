@@ -1,0 +1,163 @@
+//! Output files: written to a temporary file beside the target and renamed into place, so a
+//! reader (or a crash) never sees half a file; and the trajectory JSON.
+
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::extract::track::Track;
+
+/// Runs `body` on a buffered temporary file in the target's folder, then renames it over
+/// `path`. On any error the temporary file is removed and `path` is untouched.
+pub fn write_atomically(
+    path: &Path,
+    body: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
+    write_atomically_or(path, |w| body(w).map_err(|e| Error::io(path, e)))
+}
+
+/// [`write_atomically`] for a body that can fail with any error (an input's, say).
+pub fn write_atomically_or<T>(
+    path: &Path,
+    body: impl FnOnce(&mut dyn Write) -> Result<T>,
+) -> Result<T> {
+    let io = |e| Error::io(path, e);
+    // A device or a pipe (`/dev/null`, a FIFO) holds no old file to keep, and a rename over it
+    // would replace the device itself with the file: write to it directly.
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(io)?;
+        return write_plain(file, path, body);
+    }
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::file(path, "not a file name"))?;
+    let tmp = dir.join(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let file = std::fs::File::create(&tmp).map_err(io)?;
+        let mut w = BufWriter::new(file);
+        let value = body(&mut w)?;
+        let file = w.into_inner().map_err(|e| io(e.into_error()))?;
+        file.sync_all().map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)?;
+        Ok(value)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// `-` is standard input or output.
+pub fn is_std(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// [`write_atomically_or`], or straight to standard output for `-` (a pipe has no old file to keep).
+pub fn write_output<T>(path: &Path, body: impl FnOnce(&mut dyn Write) -> Result<T>) -> Result<T> {
+    if !is_std(path) {
+        return write_atomically_or(path, body);
+    }
+    write_plain(std::io::stdout().lock(), path, body)
+}
+
+/// `body` on a buffered `w` that has no old file to keep, flushed.
+fn write_plain<T>(
+    w: impl Write,
+    path: &Path,
+    body: impl FnOnce(&mut dyn Write) -> Result<T>,
+) -> Result<T> {
+    let mut w = BufWriter::new(w);
+    let value = body(&mut w)?;
+    w.flush().map_err(|e| Error::io(path, e))?;
+    Ok(value)
+}
+
+/// `TRAJ.json`: R(t) = sum coeffs[i] (t - t0)^i on [t_start, t_end].
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Trajectories {
+    pub targets: Vec<Target>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Target {
+    pub id: u32,
+    pub segments: Vec<SegmentOut>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SegmentOut {
+    pub t_start: f64,
+    pub t_end: f64,
+    pub t0: f64,
+    pub coeffs: Vec<f64>,
+    pub photons: usize,
+    pub rms_m: f64,
+}
+
+impl Trajectories {
+    /// Tracks numbered from `first_id`, in order.
+    pub fn from_tracks(tracks: &[Track], first_id: u32) -> Trajectories {
+        let targets = tracks
+            .iter()
+            .enumerate()
+            .map(|(k, tr)| Target {
+                id: first_id + k as u32,
+                segments: tr
+                    .fit
+                    .segments
+                    .iter()
+                    .map(|s| SegmentOut {
+                        t_start: s.t_start,
+                        t_end: s.t_end,
+                        t0: s.fit.poly.t0,
+                        coeffs: s.fit.poly.si_coeffs(),
+                        photons: s.fit.n,
+                        rms_m: (s.fit.rss / s.fit.n.max(1) as f64).sqrt(),
+                    })
+                    .collect(),
+            })
+            .collect();
+        Trajectories { targets }
+    }
+
+    pub fn read(path: &Path) -> Result<Trajectories> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        serde_json::from_str(&text)
+            .map_err(|e| Error::at(path, e.line(), None, format!("not a TRAJ.json: {e}")))
+    }
+
+    pub fn write(&self, path: &Path) -> Result<()> {
+        write_atomically(path, |w| {
+            serde_json::to_writer_pretty(&mut *w, self).map_err(std::io::Error::other)?;
+            writeln!(w)
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[cfg(unix)]
+    #[test]
+    fn a_device_is_written_to_not_replaced() {
+        use std::os::unix::fs::FileTypeExt;
+        let null = Path::new("/dev/null");
+        write_atomically(null, |w| w.write_all(b"t,range,target\n")).unwrap();
+        let kind = std::fs::metadata(null).unwrap().file_type();
+        assert!(kind.is_char_device(), "/dev/null is no longer a device");
+    }
+}

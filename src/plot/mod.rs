@@ -1,0 +1,382 @@
+//! Figures. plotters draws each as SVG; resvg rasterises that same SVG to PNG with a font
+//! built into the binary (DejaVu Sans), so both formats show the same thing on any machine,
+//! with or without system fonts.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::extract::track::Track;
+use crate::io::output::write_atomically;
+
+const FONT: &[u8] = include_bytes!("../../data/fonts/DejaVuSans.ttf");
+const SIZE: (u32, u32) = (720, 460);
+
+/// A line of means with a +-1 standard deviation band around it.
+pub struct Band {
+    pub name: String,
+    pub x: Vec<f64>,
+    pub mean: Vec<f64>,
+    pub sd: Vec<f64>,
+}
+
+/// A figure's title and axis names.
+pub struct Axes<'a> {
+    pub title: &'a str,
+    pub x: &'a str,
+    pub y: &'a str,
+}
+
+fn colour(k: usize) -> RGBColor {
+    const C: [RGBColor; 6] = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(214, 39, 40),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+    ];
+    C[k % C.len()]
+}
+
+/// The smallest and largest of `v`, widened where they are equal.
+fn span(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = v.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+    if lo > hi {
+        (0.0, 1.0)
+    } else if hi > lo {
+        (lo, hi)
+    } else {
+        (lo - 0.5, hi + 0.5)
+    }
+}
+
+/// Draws on an SVG string of the standard size.
+fn svg(
+    draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> std::result::Result<(), String>,
+) -> Result<String> {
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| Error::new(e.to_string()))?;
+        draw(&root).map_err(|e| Error::new(format!("drawing a figure: {e}")))?;
+        root.present().map_err(|e| Error::new(e.to_string()))?;
+    }
+    Ok(s)
+}
+
+fn err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
+    e.to_string()
+}
+
+type Chart<'a, X, Y> = ChartContext<'a, SVGBackend<'a>, Cartesian2d<X, Y>>;
+
+/// The figures' frame: title, margins and room for the axis labels.
+fn frame<'a, 'b>(
+    root: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    title: &str,
+) -> ChartBuilder<'a, 'b, SVGBackend<'b>> {
+    let mut b = ChartBuilder::on(root);
+    b.caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60);
+    b
+}
+
+/// Bold grid lines only, and the axes' names.
+fn mesh<X, Y>(chart: &mut Chart<X, Y>, x: &str, y: &str) -> std::result::Result<(), String>
+where
+    X: Ranged + ValueFormatter<X::ValueType>,
+    Y: Ranged + ValueFormatter<Y::ValueType>,
+{
+    chart
+        .configure_mesh()
+        .light_line_style(WHITE)
+        .x_desc(x)
+        .y_desc(y)
+        .draw()
+        .map_err(err)
+}
+
+fn legend<X: Ranged, Y: Ranged>(
+    chart: &mut Chart<X, Y>,
+    at: SeriesLabelPosition,
+) -> std::result::Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(at)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)
+}
+
+/// Means with +-1 sigma bands against x (the paper's Fig. 8), y on [0, 1].
+pub fn bands(axes: &Axes, series: &[Band]) -> Result<String> {
+    let (x0, x1) = span(series.iter().flat_map(|s| s.x.iter().copied()));
+    svg(|root| {
+        let mut chart = frame(root, axes.title)
+            .build_cartesian_2d(x0..x1, 0.0..1.0)
+            .map_err(err)?;
+        mesh(&mut chart, axes.x, axes.y)?;
+        for (k, s) in series.iter().enumerate() {
+            let c = colour(k);
+            let at = |i: usize, sign: f64| (s.x[i], (s.mean[i] + sign * s.sd[i]).clamp(0.0, 1.0));
+            let band: Vec<(f64, f64)> = (0..s.x.len())
+                .map(|i| at(i, 1.0))
+                .chain((0..s.x.len()).rev().map(|i| at(i, -1.0)))
+                .collect();
+            chart
+                .draw_series(std::iter::once(Polygon::new(band, c.mix(0.2).filled())))
+                .map_err(err)?;
+            chart
+                .draw_series(LineSeries::new(
+                    (0..s.x.len()).map(|i| at(i, 0.0)),
+                    c.stroke_width(2),
+                ))
+                .map_err(err)?
+                .label(s.name.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)
+    })
+}
+
+/// Points on log-log axes with the line y = x * slope through them (`bench`'s cost plot: on the
+/// line, the cost is the pairs and nothing else).
+pub fn loglog(axes: &Axes, points: &[(f64, f64)], slope: f64) -> Result<String> {
+    let decade = |(lo, hi): (f64, f64)| {
+        let lo = 10f64.powf(lo.max(1e-12).log10().floor());
+        let hi = 10f64.powf(hi.max(1e-12).log10().ceil());
+        (lo, if hi > lo { hi } else { lo * 10.0 })
+    };
+    let (x0, x1) = decade(span(points.iter().map(|p| p.0)));
+    let (y0, y1) = decade(span(points.iter().map(|p| p.1)));
+    svg(|root| {
+        let mut chart = frame(root, axes.title)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .light_line_style(WHITE)
+            .x_desc(axes.x)
+            .y_desc(axes.y)
+            .x_label_formatter(&|x| format!("{x:.0e}"))
+            .y_label_formatter(&|y| format!("{y:.0e}"))
+            .draw()
+            .map_err(err)?;
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(x0, x0 * slope), (x1, x1 * slope)],
+                4,
+                4,
+                RGBColor(128, 128, 128).into(),
+            ))
+            .map_err(err)?;
+        chart
+            .draw_series(
+                points
+                    .iter()
+                    .map(|&p| Circle::new(p, 4, colour(0).filled())),
+            )
+            .map_err(err)?;
+        Ok(())
+    })
+}
+
+/// A fitted trajectory, sampled.
+pub struct Curve {
+    pub t: Vec<f64>,
+    pub range: Vec<f64>,
+}
+
+/// Each track's fit sampled at 400 epochs over its span.
+pub fn curves(tracks: &[Track]) -> Vec<Curve> {
+    tracks
+        .iter()
+        .map(|tr| {
+            let (a, b) = tr.fit.span();
+            let t: Vec<f64> = (0..400).map(|k| a + (b - a) * k as f64 / 399.0).collect();
+            let range = t.iter().map(|&x| tr.fit.eval(x)).collect();
+            Curve { t, range }
+        })
+        .collect()
+}
+
+/// One pass's photons coloured by label (noise grey, each target its colour) with the fitted
+/// trajectories, ranges relative to the pass's smallest (the paper's Fig. 5 and 6).
+pub fn photons(
+    axes: &Axes,
+    t: &[f64],
+    range: &[f64],
+    labels: &[u32],
+    fits: &[Curve],
+) -> Result<String> {
+    let r0 = range.iter().copied().fold(f64::MAX, f64::min).floor();
+    let r0 = if r0.is_finite() { r0 } else { 0.0 };
+    let (t0, t1) = span(t.iter().copied());
+    let (y0, y1) = span(range.iter().map(|r| r - r0));
+    let y_name = if r0 == 0.0 {
+        format!("{} (m)", axes.y)
+    } else {
+        format!("{} - {r0:.0} m", axes.y)
+    };
+    svg(|root| {
+        let mut chart = frame(root, axes.title)
+            .build_cartesian_2d(t0..t1, y0..y1)
+            .map_err(err)?;
+        mesh(&mut chart, axes.x, &y_name)?;
+        let grey = RGBColor(170, 170, 170);
+        chart
+            .draw_series(
+                (0..t.len())
+                    .filter(|&i| labels[i] == 0)
+                    .map(|i| Circle::new((t[i], range[i] - r0), 1, grey.filled())),
+            )
+            .map_err(err)?
+            .label("noise")
+            .legend(move |(x, y)| Circle::new((x + 10, y), 3, grey.filled()));
+        let targets = labels.iter().copied().max().unwrap_or(0);
+        for k in 1..=targets {
+            let c = colour(k as usize - 1);
+            chart
+                .draw_series(
+                    (0..t.len())
+                        .filter(|&i| labels[i] == k)
+                        .map(|i| Circle::new((t[i], range[i] - r0), 2, c.filled())),
+                )
+                .map_err(err)?
+                .label(format!("target {k}"))
+                .legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()));
+        }
+        for f in fits {
+            chart
+                .draw_series(LineSeries::new(
+                    f.t.iter().zip(&f.range).map(|(&t, &r)| (t, r - r0)),
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(err)?;
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperRight)
+    })
+}
+
+/// The PNG of an SVG, at its own size.
+pub fn png(svg: &str) -> Result<Vec<u8>> {
+    use resvg::{tiny_skia, usvg};
+    let mut fonts = usvg::fontdb::Database::new();
+    fonts.load_font_data(FONT.to_vec());
+    fonts.set_sans_serif_family("DejaVu Sans");
+    let opt = usvg::Options {
+        fontdb: Arc::new(fonts),
+        ..usvg::Options::default()
+    };
+    let tree =
+        usvg::Tree::from_str(svg, &opt).map_err(|e| Error::new(format!("a figure's SVG: {e}")))?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())
+        .ok_or_else(|| Error::new("a figure of zero size"))?;
+    resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
+    pixmap
+        .encode_png()
+        .map_err(|e| Error::new(format!("encoding a PNG: {e}")))
+}
+
+/// Each target's segments of a `TRAJ.json`, sampled at 100 epochs a segment.
+pub fn curves_of(traj: &crate::io::output::Trajectories) -> Vec<Curve> {
+    traj.targets
+        .iter()
+        .map(|target| {
+            let (mut t, mut range) = (Vec::new(), Vec::new());
+            for s in &target.segments {
+                for k in 0..100 {
+                    let x = s.t_start + (s.t_end - s.t_start) * k as f64 / 99.0;
+                    t.push(x);
+                    range.push(crate::fit::horner(&s.coeffs, x - s.t0));
+                }
+            }
+            Curve { t, range }
+        })
+        .collect()
+}
+
+/// Writes `path` as SVG or PNG, by its extension, atomically.
+pub fn write_as(path: &Path, svg: &str) -> Result<()> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if ext.eq_ignore_ascii_case("svg") {
+        write_atomically(path, |w| w.write_all(svg.as_bytes()))
+    } else if ext.eq_ignore_ascii_case("png") {
+        let png = png(svg)?;
+        write_atomically(path, |w| w.write_all(&png))
+    } else {
+        Err(Error::file(path, "a figure is written as .svg or .png"))
+    }
+}
+
+/// Writes `STEM.svg` and `STEM.png`, each atomically.
+pub fn write(stem: &Path, svg: &str) -> Result<()> {
+    write_as(&stem.with_extension("svg"), svg)?;
+    write_as(&stem.with_extension("png"), svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Width and height from a PNG's header, after checking its signature.
+    fn png_size(png: &[u8]) -> (u32, u32) {
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+        let be = |i: usize| u32::from_be_bytes(png[i..i + 4].try_into().unwrap());
+        (be(16), be(20))
+    }
+
+    #[test]
+    fn each_figure_renders_to_svg_and_a_png_with_text() {
+        let axes = Axes {
+            title: "t",
+            x: "x",
+            y: "y",
+        };
+        let band = Band {
+            name: "F1".into(),
+            x: vec![0.1, 0.2, 0.3],
+            mean: vec![0.5, 0.9, 0.95],
+            sd: vec![0.1, 0.05, 0.02],
+        };
+        let figures = [
+            bands(&axes, &[band]).unwrap(),
+            loglog(&axes, &[(3e6, 96.0), (5e7, 1100.0)], 3e-5).unwrap(),
+            photons(
+                &axes,
+                &[0.0, 0.02, 0.04],
+                &[1e6 + 3.0, 1e6 + 14.0, 1e6 + 3.1],
+                &[1, 0, 1],
+                &[Curve {
+                    t: vec![0.0, 0.04],
+                    range: vec![1e6 + 3.0, 1e6 + 3.1],
+                }],
+            )
+            .unwrap(),
+        ];
+        for svg in &figures {
+            assert!(svg.starts_with("<svg") && svg.contains("<text"), "{svg}");
+            let png = png(svg).unwrap();
+            assert_eq!(png_size(&png), SIZE);
+            // Text drawn with the built-in font: the picture is far from blank.
+            assert!(png.len() > 5_000, "{} bytes", png.len());
+        }
+        assert!(figures[2].contains("target 1") && figures[2].contains("y - 1000003 m"));
+        if let Ok(dir) = std::env::var("VBSPC_FIGURES") {
+            for (k, svg) in figures.iter().enumerate() {
+                write(&Path::new(&dir).join(format!("figure{k}")), svg).unwrap();
+            }
+        }
+    }
+}

@@ -1,0 +1,137 @@
+//! `GpuVote`, the GPU backend of the votes (`shaders/vote.wgsl`), with the same integer
+//! semantics as `CpuVote`, so both give bit-identical results.
+//!
+//! All anchors of a vote go through a few large dispatches, chunked so that every binding fits
+//! the adapter's `max_storage_buffer_binding_size`; one readback per chunk, never per window.
+//! Two chunks are in flight at once, so the next chunk's upload overlaps this one's compute.
+
+use std::collections::VecDeque;
+
+use crate::error::{Error, Result};
+use crate::gpu::Gpu;
+use crate::vote::spec::{VoteBackend, VoteInput, VoteOutput, VoteParams};
+
+/// The vote shader's source, also validated by naga in a test that needs no GPU.
+pub const VOTE_WGSL: &str = include_str!("../../shaders/vote.wgsl");
+
+/// Workgroups per vote dispatch: each loops over anchors (grid stride), so the per-workgroup
+/// set-up is paid a few thousand times, not once per anchor.
+const WORKGROUPS: u32 = 4096;
+
+/// The `VoteKernel` on a `Gpu`.
+pub struct GpuVote {
+    gpu: Gpu,
+    vote: wgpu::ComputePipeline,
+    histograms: wgpu::ComputePipeline,
+}
+
+impl GpuVote {
+    /// Opens the adapter whose name contains `name` (or WGPU_ADAPTER_NAME), else the default.
+    pub fn new(name: Option<&str>) -> Result<GpuVote> {
+        GpuVote::on(Gpu::new(name)?)
+    }
+
+    pub fn on(gpu: Gpu) -> Result<GpuVote> {
+        Ok(GpuVote {
+            vote: gpu.pipeline("vote.wgsl", VOTE_WGSL, "vote")?,
+            histograms: gpu.pipeline("vote.wgsl", VOTE_WGSL, "histograms")?,
+            gpu,
+        })
+    }
+
+    pub fn gpu(&self) -> &Gpu {
+        &self.gpu
+    }
+
+    /// Runs `pipeline` over the anchors in chunks whose photons and results fit one binding;
+    /// `per_anchor` is the number of u32 results per anchor.
+    fn run(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        params: &VoteParams,
+        input: &VoteInput,
+        per_anchor: usize,
+    ) -> Result<Vec<u32>> {
+        let n = input.anchor.len();
+        let mut out = Vec::with_capacity(n * per_anchor);
+        let mut pending = VecDeque::new();
+        let max_elems = (self.gpu.max_binding / 16).max(1024) as usize;
+        let mut a0 = 0;
+        while a0 < n {
+            // Grow the chunk while the photons its anchors and partners span, and its results,
+            // still fit one binding.
+            let (mut lo, mut hi, mut a1) = (usize::MAX, 0, a0);
+            while a1 < n {
+                let (r, i) = (input.part[a1], input.anchor[a1] as usize);
+                let (l, h) = (
+                    lo.min(r[0] as usize).min(i),
+                    hi.max(r[3] as usize).max(i + 1),
+                );
+                if h - l > max_elems || (a1 - a0 + 1) * per_anchor > max_elems {
+                    break;
+                }
+                (lo, hi, a1) = (l, h, a1 + 1);
+            }
+            if a1 == a0 {
+                return Err(Error::new("one anchor's partners exceed the GPU's largest binding; use --backend cpu or a shorter --window"));
+            }
+            let shift = |v: u32| v - lo as u32;
+            let anchor: Vec<u32> = input.anchor[a0..a1].iter().map(|&v| shift(v)).collect();
+            let part: Vec<[u32; 4]> = input.part[a0..a1].iter().map(|p| p.map(shift)).collect();
+            let mut p = *params;
+            p.n_anchors = (a1 - a0) as u32;
+            if pending.len() == 2 {
+                out.extend(self.gpu.finish(pending.pop_front().expect("two pending"))?);
+            }
+            pending.push_back(self.gpu.submit(
+                pipeline,
+                bytemuck::bytes_of(&p),
+                &[
+                    bytemuck::cast_slice(&input.tq[lo..hi]),
+                    bytemuck::cast_slice(&input.yq[lo..hi]),
+                    bytemuck::cast_slice(&anchor),
+                    bytemuck::cast_slice(&part),
+                ],
+                (a1 - a0) * per_anchor,
+                [WORKGROUPS.min(p.n_anchors).max(1), 1, 1],
+            )?);
+            a0 = a1;
+        }
+        while let Some(p) = pending.pop_front() {
+            out.extend(self.gpu.finish(p)?);
+        }
+        Ok(out)
+    }
+
+    /// Both histograms of every anchor, `2 * n_bins` counts each: for holding the GPU's
+    /// accumulation equal to `vote::anchor_histograms` in tests.
+    pub fn histograms(&self, params: &VoteParams, input: &VoteInput) -> Result<Vec<u32>> {
+        self.run(&self.histograms, params, input, 2 * params.n_bins as usize)
+    }
+}
+
+impl VoteBackend for GpuVote {
+    fn name(&self) -> String {
+        format!("gpu ({})", self.gpu.info.name)
+    }
+
+    fn vote(&self, params: &VoteParams, input: &VoteInput) -> Result<VoteOutput> {
+        let flat = self.run(&self.vote, params, input, 2)?;
+        let (score, rank) = flat.chunks_exact(2).map(|c| (c[0], c[1])).unzip();
+        Ok(VoteOutput { score, rank })
+    }
+
+    fn device_seconds(&self) -> Option<f64> {
+        self.gpu.device_seconds()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_vote_shader_parses_and_validates() {
+        crate::gpu::validate_wgsl(VOTE_WGSL);
+    }
+}

@@ -1,0 +1,9 @@
+//! The pair votes, one stage in four files side by side: `spec` (the parameters, the input and
+//! the semantics every backend must give), `reference` (the semantics as a plain loop), `cpu`
+//! (the fast CPU path) and `gpu` (its wgpu twin, `shaders/vote.wgsl`). Tests hold the three
+//! equal bit for bit.
+
+pub mod cpu;
+pub mod gpu;
+pub mod reference;
+pub mod spec;

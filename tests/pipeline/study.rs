@@ -1,0 +1,112 @@
+//! Monte Carlo studies: shards merge to the unsharded bytes and resume.
+
+use super::*;
+
+#[test]
+fn a_sharded_study_merges_to_the_unsharded_bytes_and_resumes() {
+    let d = scratch("study");
+    let spec = write(
+        &d,
+        "spec.toml",
+        "seed = 3\nruns = 3\n[scene]\nduration = 6.0\n[[sweep]]\nparameter = \"window\"\nvalues = [0.2, 0.8]\n[[sweep]]\nparameter = \"ps\"\nvalues = [0.1, 0.2]\n",
+    );
+    let study_with = |out: &Path, extra: &[&str]| {
+        let o = bin()
+            .args([
+                "study",
+                spec.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let study = |out: &Path, shard: &str| study_with(out, &["--shard", shard]);
+    let whole = d.join("whole");
+    study(&whole, "0/1");
+    let shards: Vec<PathBuf> = (0..3).map(|i| d.join(format!("shard{i}"))).collect();
+    for (i, s) in shards.iter().enumerate() {
+        study(s, &format!("{i}/3"));
+    }
+    let merged = d.join("merged");
+    let mut args = vec!["merge".to_string()];
+    args.extend(shards.iter().map(|s| s.display().to_string()));
+    args.extend(["--out".into(), merged.display().to_string()]);
+    assert!(bin().args(&args).status().unwrap().success());
+    let read = |dir: &Path, name: &str| std::fs::read(dir.join(name)).unwrap();
+    for name in [
+        "runs.csv",
+        "summary.csv",
+        "summary.svg",
+        "summary.png",
+        "example.svg",
+        "example.png",
+    ] {
+        assert_eq!(
+            read(&whole, name),
+            read(&merged, name),
+            "{name} differs after merge"
+        );
+    }
+    // The figures: SVG with the series named, PNG that decodes at the figure's size.
+    let svg = String::from_utf8(read(&whole, "summary.svg")).unwrap();
+    assert!(
+        svg.contains("F1, ps = 0.1") && svg.contains("F1, ps = 0.2"),
+        "{svg}"
+    );
+    assert!(String::from_utf8(read(&whole, "example.svg"))
+        .unwrap()
+        .contains("target 1"));
+    for name in ["summary.png", "example.png"] {
+        let png = read(&whole, name);
+        let decoder = png::Decoder::new(std::io::Cursor::new(png));
+        let mut reader = decoder.read_info().expect("a PNG");
+        let mut pixels = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut pixels).expect("PNG pixels");
+        assert_eq!((info.width, info.height), (720, 460), "{name}");
+        // Not blank: many distinct colours (lines, bands, text).
+        let mut colours: Vec<&[u8]> = pixels.chunks(4).collect();
+        colours.sort_unstable();
+        colours.dedup();
+        assert!(colours.len() > 50, "{name}: {} colours", colours.len());
+    }
+    // On a GPU the runs of a point share dispatches; the votes, so the files, are the same.
+    if gpu().is_some() {
+        let on_gpu = d.join("gpu");
+        study_with(&on_gpu, &["--backend", "gpu"]);
+        for name in ["runs.csv", "summary.csv", "summary.png"] {
+            assert_eq!(
+                read(&whole, name),
+                read(&on_gpu, name),
+                "{name} differs on the GPU"
+            );
+        }
+    }
+    let runs = String::from_utf8(read(&whole, "runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 1 + 4 * 3);
+    assert!(runs.starts_with("point,window,ps,run,seed,photons,recall,precision,accuracy,f1\n"));
+    // A part lost to a kill is run again, to the same bytes; complete ones are skipped.
+    let before = read(&whole, "runs.csv");
+    std::fs::remove_file(whole.join("parts/p0002-s0of1.csv")).unwrap();
+    assert!(study(&whole, "0/1").contains(": 1 point part(s) run"));
+    assert_eq!(read(&whole, "runs.csv"), before);
+    // Another study into the same folder is refused.
+    std::fs::write(
+        &spec,
+        "runs = 2\n[[sweep]]\nparameter = \"ps\"\nvalues = [0.1]\n",
+    )
+    .unwrap();
+    let o = bin()
+        .args([
+            "study",
+            spec.to_str().unwrap(),
+            "--out",
+            whole.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("another study"));
+}

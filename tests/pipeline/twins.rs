@@ -1,0 +1,152 @@
+//! The GPU backends held equal to the CPU backends, bit for bit (on lavapipe in CI).
+
+use super::*;
+
+#[test]
+fn gpu_votes_equal_cpu_votes_bit_for_bit() {
+    let Some(gpu) = gpu() else { return };
+    for seed in 0..6 {
+        let (p, input) = random_input(seed, 600 + 300 * seed as usize);
+        // No floor, and one that hides at least half the anchors' scores.
+        let mut scores = CpuVote
+            .vote(&VoteParams { floor: 0, ..p }, &input)
+            .unwrap()
+            .score;
+        scores.sort_unstable();
+        for floor in [0, scores[scores.len() / 2] + 1] {
+            let p = VoteParams { floor, ..p };
+            assert_eq!(
+                gpu.vote(&p, &input).unwrap(),
+                CpuVote.vote(&p, &input).unwrap(),
+                "votes differ, seed {seed}, floor {floor}"
+            );
+        }
+        let nb = 2 * p.n_bins as usize;
+        let on_gpu = gpu.histograms(&p, &input).unwrap();
+        let mut h = vec![0u32; nb];
+        for a in 0..input.anchor.len() {
+            anchor_histograms(&p, &input, a, &mut h);
+            assert_eq!(
+                &on_gpu[a * nb..(a + 1) * nb],
+                &h[..],
+                "histograms differ, seed {seed}, anchor {a}"
+            );
+        }
+    }
+}
+
+#[test]
+fn gpu_labels_equal_cpu_labels() {
+    let Some(gpu) = gpu() else { return };
+    // Every scenario class of the CPU tests, and a night's first 10 s (a tracking gate at GEO
+    // range, 1 kHz).
+    for preset in [
+        "table1", "straight", "cubic", "two", "three", "leo", "geo", "lunar", "noise", "night",
+    ] {
+        let mut sc = Scenario::preset(preset).unwrap();
+        sc.duration = sc.duration.min(if preset == "night" { 10.0 } else { 20.0 });
+        let sim = simulate(&sc);
+        let cfg = Config::default();
+        let cpu = extract(&sim.photons, &cfg, &CpuVote).unwrap();
+        let on_gpu = extract(&sim.photons, &cfg, &gpu).unwrap();
+        assert_eq!(cpu.labels, on_gpu.labels, "{preset}: labels differ");
+    }
+}
+
+#[test]
+fn auto_votes_on_the_cpu_where_the_adapter_found_renders_in_software() {
+    // lavapipe (CI's adapter) runs the votes on the CPU's own cores, far slower than the CPU
+    // backend: `--backend auto` passes over a software adapter that nobody named, and says so;
+    // named, it is taken. The labels are the same either way.
+    let Some(gpu) = gpu() else { return };
+    let info = gpu.gpu().adapter().clone();
+    let d = scratch("auto-software");
+    let input = d.join("in.csv");
+    let sim = bin()
+        .args(["simulate", "--preset", "table1", "--duration", "3", "-o"])
+        .arg(&input)
+        .output()
+        .unwrap();
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let run = |name: &str, extra: &[&str]| {
+        let out = d.join(name);
+        let o = bin()
+            .arg("extract")
+            .arg(&input)
+            .arg("-o")
+            .arg(&out)
+            .args(["--backend", "auto"])
+            .args(extra)
+            .env_remove("WGPU_ADAPTER_NAME")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{err}");
+        (err, std::fs::read(out).unwrap())
+    };
+    let (named, on_gpu) = run("named.csv", &["--adapter", &info.name]);
+    assert!(named.contains("backend gpu"), "{named}");
+    assert!(!named.contains("renders in software"), "{named}");
+    // `gpu()` took the adapter WGPU_ADAPTER_NAME names, if any: then it is not the default.
+    if std::env::var_os("WGPU_ADAPTER_NAME").is_none() {
+        let software = info.device_type == wgpu::DeviceType::Cpu;
+        let (found, labels) = run("found.csv", &[]);
+        assert_eq!(found.contains("renders in software"), software, "{found}");
+        assert_eq!(found.contains("backend cpu"), software, "{found}");
+        assert_eq!(labels, on_gpu);
+    }
+}
+
+#[test]
+fn gpu_hough_accumulator_equals_cpu_accumulator() {
+    let Some(gpu) = gpu() else { return };
+    let hough = GpuHough::on(gpu.gpu().clone()).unwrap();
+    for seed in 0..3 {
+        let mut next = lcg(100 + seed);
+        let n = 500 + next(3000) as usize;
+        let u: Vec<i32> = (0..n).map(|_| next(2049) as i32 - 1024).collect();
+        let y: Vec<i32> = (0..n).map(|_| next(20_000) as i32).collect();
+        let p = HoughParams {
+            n_a: 20 + next(40) as u32,
+            n_b: 20 + next(40) as u32,
+            n_c: 30 + next(60) as u32,
+            n_photons: n as u32,
+            a0: -(next(20_000) as i32),
+            da: 50 + next(500) as i32,
+            b0: -(next(20_000) as i32),
+            db: 50 + next(500) as i32,
+            c0: next(3000) as i32,
+            cw: 20 + next(300) as i32,
+            _pad: [0; 2],
+        };
+        let cpu = CpuHough.accumulate(&p, &u, &y).unwrap();
+        assert!(
+            cpu.iter().any(|&v| v > 1),
+            "seed {seed}: a trivial accumulator"
+        );
+        assert_eq!(cpu, hough.accumulate(&p, &u, &y).unwrap(), "seed {seed}");
+    }
+}
+
+#[test]
+fn opening_the_gpu_on_a_headless_machine_prints_no_wayland_error() {
+    // Without XDG_RUNTIME_DIR, lavapipe's Wayland probe printed "error: XDG_RUNTIME_DIR is
+    // invalid or not set" twice on every command that opened the GPU, the README's demo too.
+    if gpu().is_none() {
+        return;
+    }
+    let out = bin()
+        .arg("devices")
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && !err.contains("XDG_RUNTIME_DIR"),
+        "{err}"
+    );
+}
