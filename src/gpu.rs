@@ -55,8 +55,8 @@ pub struct Pending {
 
 /// The backends wgpu may open: its first tier (Vulkan, Metal, DX12), or those `WGPU_BACKEND`
 /// names. Its GL backend is left out unless named: on Mesa's software GL (llvmpipe, present
-/// wherever Mesa's GL is and no Vulkan driver), a 3 200-photon pass took 63 s to extract, where
-/// the CPU backend takes 0.4 s (the same labels), so `--backend auto` takes the CPU there.
+/// wherever Mesa's GL is and no Vulkan driver), a pass extracts over a hundred times slower
+/// than on the CPU backend (with the same labels), so `--backend auto` takes the CPU there.
 fn backends() -> wgpu::Backends {
     wgpu::Backends::PRIMARY.with_env()
 }

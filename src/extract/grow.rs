@@ -167,8 +167,8 @@ pub(crate) fn grow(
 /// within the limit stay the same (the seed's own photons that a first, bent fit put beyond it
 /// come back as the fit straightens), at most `TRIM_ROUNDS` times. A seed's cores join by their
 /// voted velocities, so a noise core whose velocity fits can join a track's seed metres off it,
-/// and the first fit, unweighted, would bend away from every signal photon (a cubic at -20 dB:
-/// a seed of 69 photons, six of them 1 to 4 m off, grew into nothing).
+/// and the first fit, unweighted, would bend away from every signal photon (a few cores metres
+/// off can leave none of the track's photons in the growth's first band).
 pub(crate) fn trimmed(pass: &Pass, seed: &[usize], model: Model, sigma: f64) -> Vec<usize> {
     let mut kept = seed.to_vec();
     for _ in 0..TRIM_ROUNDS {
@@ -196,10 +196,8 @@ pub(crate) fn trimmed(pass: &Pass, seed: &[usize], model: Model, sigma: f64) -> 
     kept
 }
 
-/// Refits of a seed's trim, at most: each takes the photons within the limit of the last. On
-/// the acceptance generator's -20 dB cubic and two and three targets (measured while the
-/// degree rule of `grow` was being settled), 184 of 209 seeds settled within two, a few took
-/// all ten.
+/// Refits of a seed's trim, at most: each takes the photons within the limit of the last. Most
+/// seeds settle within two; the cap only bounds a kept set that goes on changing.
 const TRIM_ROUNDS: usize = 10;
 
 /// The trajectory through a track's photons: piecewise, degree by BIC, in absolute range.
@@ -226,10 +224,10 @@ mod tests {
 
     #[test]
     fn a_seed_loses_its_gross_outliers_and_nothing_else() {
-        // Forty photons on a parabola (1 cm jitter, one every 0.25 s) and six noise
-        // photons 1 to 4 m off it, all in one seed, as the votes linked a -20 dB cubic's: the
-        // six go, the forty stay. With the six, the first fit passes fewer than half of the
-        // forty within 6 cm, where the growth looks for photons.
+        // Forty photons on a parabola (1 cm jitter, one every 0.25 s) and six noise photons 1 to
+        // 4 m off it, all in one seed, as the votes can link them: the six go, the forty stay.
+        // With the six, the first fit passes fewer than half of the forty within 6 cm, where the
+        // growth looks for photons.
         let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
         let mut photons = Photons::default();
         let track = |t: f64| 14.0 - 0.3 * t + 0.012 * t * t;

@@ -1,6 +1,6 @@
-//! How a track is judged against chance and the stronger tracks (`docs/algorithm.md`, sections
-//! 8 and 9): whether it is significant, which of its ends chance explains, and the pruning of
-//! the tracks found by both.
+//! How a track is judged against chance and the stronger tracks (`docs/algorithm.md`, section
+//! 8): whether it is significant, which of its ends chance explains, and the pruning of the
+//! tracks found by both.
 
 use crate::config::Config;
 use crate::extract::grow::track_fit;
@@ -78,8 +78,8 @@ fn continues(s: &Segment, by: &Segment, cfg: &Config) -> bool {
 /// How well a trajectory explains the data, comparable between two candidates: the photons
 /// within the fixed significance band (two jitters) of its fit over its span, less those chance
 /// puts there. A raw count favours the longer of two curves, whose band holds more noise: a
-/// curve that follows the target for part of the pass and runs on over noise beat the target's
-/// own track beside it (the acceptance generator's -25 dB fast cubic, seed 2003).
+/// curve that follows the target for part of the pass and runs on over noise would beat the
+/// target's own track beside it.
 pub(super) fn explained(pass: &Pass, fit: &Piecewise, cfg: &Config) -> f64 {
     in_band_beside(pass, fit, &[], cfg) as f64 - chance_in_band(pass, fit.span(), cfg)
 }

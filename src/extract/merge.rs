@@ -10,10 +10,10 @@ use crate::extract::track::Track;
 /// about as tight as each alone are one, grown again from their union. Where the union's fit is
 /// not, it is tried again without the union's gross outliers (`trimmed`): a fragment's end can
 /// bend onto a few noise photons beyond the target's, which its own fit follows and the other's
-/// does not (the crate's cubic at -20 dB, seed 14: seven such photons, 4 to 27 cm off the
-/// target, put the joint RMS at 2.2 cm against 7 mm alone). The trim may take no more photons
-/// from a fragment than chance puts in its band: a fragment of another target, or a joint fit
-/// that jumps from one target to another beside it, loses more.
+/// does not, and a few such photons decimetres off put the joint RMS at several times either
+/// fragment's. The trim may take no more photons from a fragment than chance puts in its band:
+/// a fragment of another target, or a joint fit that jumps from one target to another beside
+/// it, loses more.
 pub(crate) fn merge_fragments(
     pass: &Pass,
     found: &mut Vec<(Vec<usize>, Track)>,

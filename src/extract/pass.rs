@@ -132,9 +132,9 @@ impl Pass {
     /// Photons per pulse per metre over the central 99 % of the gate (a lone far photon must
     /// not dilute it), counting the `free` photons no found track claims, never below one in
     /// the pass (fewer cannot be measured). Before any track is found the signal photons are
-    /// counted too: at the SNRs of the simulated scenes they are a few per cent, which makes
-    /// the first search's thresholds slightly conservative; in a station's well-gated data
-    /// they are most photons, so the density is measured again once the tracks are known.
+    /// counted too: at low SNR they are a few per cent, which makes the first search's
+    /// thresholds slightly conservative; in a station's well-gated data they are most photons,
+    /// so the density is measured again once the tracks are known.
     pub(crate) fn noise_density(&self, free: usize) -> f64 {
         if self.len() < 2 {
             return 0.0;
@@ -178,13 +178,12 @@ fn pulse_period(epochs: &[f64]) -> f64 {
 /// `detrend`, and for each part of the pass between gaps of an eighth of it or more (parts of
 /// at least `PART` photons) its own, along its track (`along_track`), where that leaves its
 /// photons, in time order, at least twice as close: a station's pass can pause for minutes
-/// (MLRS Beacon-C, 2007-05-11 19:47: 37 records in 36 s, two minutes of nothing, then 120 of
-/// clutter about a drifting gate), and the gate track through all of it follows the sparse
-/// part's track only roughly (there its residual still curved by 140 m, more than the votes
-/// follow: none of the 37 was found). Votes pair photons within a window and tracks are
-/// fitted in range, so a part's own offset harms neither. Only such parts: taken along the
-/// track everywhere (tried), the residuals of SISL's passes narrowed too, and one of them
-/// (2017-12-20 02:51) lost 4 of its 161 found records where its seeds formed differently.
+/// (a sparse stretch of records about closest approach, minutes of nothing, then clutter about
+/// a drifting gate), and the gate track through all of it follows the sparse part's track only
+/// roughly, leaving a residual that curves by more than a window's votes follow. Votes pair
+/// photons within a window and tracks are fitted in range, so a part's own offset harms
+/// neither. Only such parts: taken along its track everywhere, a pass the gate track already
+/// serves would narrow too, and its seeds form differently (`docs/algorithm.md`, section 14).
 fn detrend_apart(t: &[f64], r: &[f64], mut y: Vec<f64>) -> Vec<f64> {
     // A part's own gate track needs 8 blocks of 4 photons (`gate_track`).
     const PART: usize = 32;
@@ -354,9 +353,9 @@ mod tests {
 
     #[test]
     fn a_sparse_track_before_a_long_pause_is_detrended_on_its_own() {
-        // As MLRS Beacon-C on 2007-05-11 at 19:47: a record a second about closest approach
-        // (1 600 km, 7 km/s: 30 m/s^2 of curvature) for 40 s, two minutes of nothing, then
-        // clutter 1.4 km wide about a receding gate.
+        // As in a 2007 MLRS Beacon-C pass: a record a second about closest approach (1 600 km,
+        // 7 km/s: 30 m/s^2 of curvature) for 40 s, two minutes of nothing, then clutter 1.4 km
+        // wide about a receding gate.
         let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
         let (mut t, mut r) = (Vec::new(), Vec::new());
         for k in 0..40 {

@@ -54,8 +54,8 @@ struct Polished {
 }
 
 /// Posterior-weighted refits of a track, at most: the EM converges slowly where noise is dense
-/// and the growth's fit starts off the track at a pass's end (at -30 dB 10 to 50 rounds, the
-/// fit moving a quarter millimetre a round for tens of rounds: three stopped a centimetre off).
+/// and the growth's fit starts off the track at a pass's end (the fit can move a fraction of a
+/// millimetre a round for tens of rounds, so a fixed few rounds would stop short of the track).
 const POLISH_ROUNDS: usize = 100;
 
 /// Posterior-weighted refits of `track` under `model` (its degrees on strong evidence),
@@ -160,9 +160,9 @@ fn most_likely<'a>(pass: &Pass, span: (f64, f64), tries: &'a [Polished]) -> Opti
 }
 
 /// Labels in input order: a track's photons within Chauvenet's limit for its count (beyond it
-/// less than half a signal photon is expected; in station data the clutter next to a track lies
-/// there: Beacon-C's first pass 0.962 -> 0.984, no simulated scene changed by more than 0.005);
-/// a photon of two tracks goes to the one it fits best, in units of that track's spread.
+/// less than half a signal photon is expected; in station data the target's own clutter, which
+/// the stations flag as noise, lies there); a photon of two tracks goes to the one it fits
+/// best, in units of that track's spread.
 pub(crate) fn labels(pass: &Pass, found: &[(Vec<usize>, Track)], n: usize) -> Vec<u32> {
     let mut labels = vec![0u32; n];
     let mut best = vec![f64::INFINITY; pass.len()];
@@ -190,8 +190,8 @@ mod tests {
     fn the_polish_refits_until_its_fit_settles() {
         // The -30 dB preset's target (5 mm jitter, 100 noise photons a pulse), the polish
         // started from the fit to its signal photons moved by a ramp, 1.5 cm at the pass's
-        // start and none at its end: it must come back onto the target. Measured: 1.2 mm at
-        // most from the signal photons' own fit; three rounds, as before 2026-12-14, 2.9 mm.
+        // start and none at its end: it must come back onto the target, within 2 mm of the
+        // signal photons' own fit, where a fixed few rounds would stop short.
         let sim = simulate(&Scenario {
             seed: 4,
             ..Scenario::preset("m30db").unwrap()

@@ -87,9 +87,8 @@ pub(crate) fn extract_seeded(
 
 /// VBSPC over all photons of one pass. Where it finds nothing and the pass is mostly one
 /// track's photons, it searches again along that track (`Pass::along_track`): a sparse track
-/// can curve faster than a window's votes follow in the gate track's residual (MLRS
-/// Beacon-C, 2007-05-11 19:47, its 37 records about closest approach as a pass of their own:
-/// the residual curved by 300 m and none was found).
+/// can curve faster than a window's votes follow in the gate track's residual (about closest
+/// approach that residual can curve by hundreds of metres).
 pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Result<Extraction> {
     let clock = Instant::now();
     let Some(mut pass) = prepare(photons, cfg)? else {
@@ -256,8 +255,8 @@ fn search_pass(
         timings.push(("contest+settle", clock.elapsed().as_secs_f64()));
         // A round goes on only where it changed what the next search sees (the photons the
         // tracks claim): a track that the settling drops again would otherwise be found
-        // again, round after round (the acceptance generator's -20 dB scene at ps = 0.02,
-        // seed 6, searched for minutes under a trial degree rule). At most `max_targets`.
+        // again, round after round, each round a whole search for nothing new. At most
+        // `max_targets`.
         for _ in 0..cfg.max_targets {
             if !more || found.len() >= cfg.max_targets {
                 break;
@@ -321,10 +320,10 @@ mod tests {
 
     #[test]
     fn a_sparse_pass_about_closest_approach_is_found_along_its_track() {
-        // MLRS Beacon-C's first 36 s of 2007-05-11 19:47, as a pass of its own: 37 records
-        // about closest approach (1 600 km, 30 m/s^2 of curvature) on a tenth of the 10 Hz
-        // pulses, one the station flagged as noise. The gate track's residual still curves by
-        // 300 m and no window's votes follow it.
+        // MLRS Beacon-C's first 36 s of a 2007 pass (a record file in data/), as a pass of its
+        // own: 37 records about closest approach (1 600 km, 30 m/s^2 of curvature) on a tenth of
+        // the 10 Hz pulses, one the station flagged as noise. The gate track's residual still
+        // curves by 300 m and no window's votes follow it.
         let csv = include_str!("../../data/beaconc_20070511_pass2_first_36s.csv");
         let mut photons = Photons::default();
         let mut flags = Vec::new();
@@ -342,10 +341,9 @@ mod tests {
     #[test]
     fn a_sparse_pass_of_signal_alone_is_found_whole() {
         // Forty records of a LEO pass over two minutes at 10 Hz, all signal (a station that
-        // kept only its returns), as YARL's Jason-2 pass of 2018-01-05 01:27: a block of 1/32
-        // of the pass holds one or two, so fewer than 8 blocks are kept and the gate would be
-        // the range itself, 600 km of it. Each record on one of the pulses, picked by a
-        // fixed-seed draw.
+        // kept only its returns), as in a YARL Jason-2 pass: a block of 1/32 of the pass holds
+        // one or two, so fewer than 8 blocks are kept and the gate would be the range itself,
+        // 600 km of it. Each record on one of the pulses, picked by a fixed-seed draw.
         let mut rng = rand_pcg::Pcg64::seed_from_u64(40);
         let mut pulses: Vec<u32> = (0..40).map(|_| rng.gen_range(0..1200)).collect();
         pulses.sort_unstable();

@@ -2,8 +2,7 @@
 //!
 //! Pulses at t_k = t_start + k/f over the duration. Per pulse each target is detected with
 //! probability `ps` at R(t) + N(0, jitter) and noise photons are Poisson(lam), uniform in the range
-//! gate. Ranges are R(t) = sum c_i (t - t0)^i. The same model as the independent acceptance
-//! generator, so scenarios mean the same thing in both.
+//! gate. Ranges are R(t) = sum c_i (t - t0)^i.
 
 mod files;
 pub mod scenario;

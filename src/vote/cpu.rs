@@ -156,9 +156,8 @@ const BIAS: f64 = 1.0 / (1u64 << 20) as f64 - 0.5;
 pub(crate) const ROUND: f64 = (3u64 << 51) as f64;
 
 /// Bins the dense path covers in the time the sparse path spends on one partner, without and
-/// with AVX2. On the 60 s kHz scene's windows (0.016 to 0.256 s, `extract --window`): without,
-/// 2 was fastest or tied at every window (4 cost up to 1.2x at 0.032 and 0.128 s); with, 4 to
-/// 8 timed alike, and 1 (sparse at 0.256 s) cost 1.6x there.
+/// with AVX2 (whose dense scan takes eight bins at a time): a ratio of the two paths' timings,
+/// not a statistical choice, and near it either path costs about the same.
 const SPARSE_COST: [usize; 2] = [2, 4];
 
 /// Whether the processor has AVX2 (x86-64 only).

@@ -324,12 +324,11 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
         .skip(1)
         .map(|l| l.split(',').collect())
         .collect();
-    // Agreement with the station's flags (issue target: >= 0.95 on every pass with >= 50
-    // station-signal records, all of which meet it; so do YARL's pass of 40, all signal, and
-    // Beacon-C's pass 2 of 47, whose part before a two-minute pause is detrended on its own
-    // (0.321 until 2026-12-17). `None`:
-    // the station flagged nothing (SISL); its records lie on smooth tracks, so nearly all
-    // must be found.
+    // Agreement with the station's flags: at least 0.95 on every pass with at least 50
+    // station-signal records, and on YARL's pass of 40, all signal, and Beacon-C's pass 2 of
+    // 47, whose part before a two-minute pause is detrended on its own (docs/algorithm.md
+    // section 2.4). `None`: the station flagged nothing (SISL); its records lie on smooth
+    // tracks, so nearly all must be found.
     let j = "jason2_20180105.frd";
     let floors = [
         ("7080_STELLA_crd_071220_2128_0.frd", 1, Some(0.95)),

@@ -4,8 +4,8 @@ use super::*;
 
 #[test]
 fn each_scenario_class_is_found() {
-    // Bounds sit below what the detector reaches today on these seeds (see the README's table),
-    // so a regression fails while seed noise does not.
+    // Bounds sit below what the detector reaches on these seeds (see the README's table), so a
+    // regression fails while seed noise does not.
     for (preset, min_f1) in [
         ("table1", 0.95),
         ("straight", 0.95),
@@ -21,20 +21,18 @@ fn each_scenario_class_is_found() {
         );
     }
     // The cubic at -20 dB, its noise three times denser: the first half of the pass turns at
-    // up to 0.07 m/s^2, which a quadratic grown over it cannot follow. Seeds 3 and 5 found
-    // half of the track (F1 0.62 and 0.70) until the growth took a cubic term on strong
-    // evidence; now 0.93 and 0.94. Seed 18's one cubic followed the target over the pass's
-    // first half and ran on over noise (F1 0.58) until the noise at a track's ends was cut
-    // (docs/algorithm.md section 9); now 0.95. Seed 14's target was found as two tracks that
-    // were not merged (F1 0.77): one's ends had taken in seven noise photons, 4 to 27 cm off
-    // the target, and the joint fit through them erred by 2.2 cm against 7 mm alone. Fitted
-    // without the union's gross outliers, they merge: 0.93.
+    // up to 0.07 m/s^2, which a quadratic grown over it cannot follow. Each seed holds a stage
+    // to its principle (docs/algorithm.md): on seeds 3 and 5 a track grown as a quadratic
+    // finds half the target, so the growth must take a cubic term on strong evidence (7.2);
+    // seed 18's one cubic follows the target over the pass's first half and then runs on over
+    // noise, which must be cut from the track's ends (8.4); seed 14's target comes as two
+    // fragments, one whose ends took in noise photons decimetres off, which merge only
+    // without the union's gross outliers (9.2).
     // At -25 dB it is beyond the windows' votes and turns faster than the track-before-detect
-    // grid follows (docs/algorithm.md sections 9 and 10). With the window of 5.12 s, which the
-    // pair budget refused while it estimated the pairs (seed 2: F1 0.23), each seed failed for
-    // one reason more: 19, a track cut back to its good segments was not regrown (0.75); 1
-    // and 22, a track was judged with its end segments on noise and refused (0.34 and 0). Now
-    // 0.85, 0.83, 0.84 and 0.86.
+    // grid follows (sections 10.2 and 13). Seed 2 needs the window of 5.12 s, within the pair
+    // budget only where the pairs are counted exactly (3.3); seed 19 a track cut back to its
+    // good segments and regrown (9.5); seeds 1 and 22 a track judged without its end segments
+    // on noise (8.5). F1 at least 0.9 at -20 dB, 0.8 at -25 dB.
     let cubic = [
         (-20.0, 3),
         (-20.0, 5),
@@ -59,16 +57,16 @@ fn each_scenario_class_is_found() {
         );
     }
     // -30 dB, found by the track-before-detect search (the window search finds nothing): F1
-    // 0.730 on the preset's seed 3 and 0.714 on seed 4, the oracle's best band about 0.75.
-    // Seed 3's best-scoring chain leaves the target for the pass's last 3 s; it went unfound (F1
-    // 0) until the second turn's chain was smoothed too.
+    // at least 0.6 on the preset's seeds 3 and 4, the oracle's best band about 0.75. Seed 3's
+    // best-scoring chain leaves the target for the pass's last 3 s; only the second turn's
+    // chain, smoothed too, follows it to the end (docs/algorithm.md section 10.4).
     for seed in [3, 4] {
         let (f1, n) = f1_of("m30db", Some(seed), &CpuVote);
         assert!(f1 >= 0.6, "m30db seed {seed}: F1 {f1:.3} ({n} targets)");
     }
     // Two targets too faint for the windows (-27 dB, 100 noise photons a pulse): the chain
-    // finds one, and the search again without its photons the other (F1 0.700; one target,
-    // 0.492, before the second search).
+    // finds one, and the search again without its photons the other (section 10.8): two
+    // tracks, F1 at least 0.6.
     let two = Scenario {
         seed: 4,
         snr_db: Some(-27.0),
@@ -133,8 +131,8 @@ fn a_chance_alignment_does_not_end_the_search_for_a_sparse_target() {
 fn a_sparse_station_pass_is_found_whole_and_its_noise_alone_is_nothing() {
     // A station's well-gated 10 Hz LEO pass: 5 % of the pulses return signal, 0.03 noise photons
     // a pulse over a 2 km tracking gate, 5 km/s with a cubic's curvature; signal gaps of many
-    // seconds. Seeds 1 and 3 were found in a fraction only (F1 0.136 and 0.140) before the
-    // growth's sparse-noise extension and the squared model.
+    // seconds, bridged only by the growth's sparse-noise extension (docs/algorithm.md section
+    // 7.3) and followed by the squared model (11.2). F1 at least 0.95; noise alone, nothing.
     let pass = |seed: u64, ps: f64| Scenario {
         seed,
         rep_rate: 10.0,

@@ -134,8 +134,8 @@ fn gpu_hough_accumulator_equals_cpu_accumulator() {
 
 #[test]
 fn opening_the_gpu_on_a_headless_machine_prints_no_wayland_error() {
-    // Without XDG_RUNTIME_DIR, lavapipe's Wayland probe printed "error: XDG_RUNTIME_DIR is
-    // invalid or not set" twice on every command that opened the GPU, the README's demo too.
+    // Without XDG_RUNTIME_DIR, lavapipe's Wayland probe prints "error: XDG_RUNTIME_DIR is
+    // invalid or not set" twice on every command that opens the GPU, the README's demo too.
     if gpu().is_none() {
         return;
     }

@@ -8,10 +8,9 @@ use crate::extract::pass::Pass;
 use crate::vote::cpu::{avx2, ROUND};
 
 /// Blocks per pass, `L = D / 32`. Within a block a track is taken for straight: it stays
-/// within one jitter of a line while `|a| < 8 J / L^2`. Measured on the acceptance generator's
-/// -20 and -30 dB scenes: 16 blocks cannot follow the -20 dB target's acceleration (0.03 m/s^2
-/// over 1.9 s blocks; two seeds of twenty found nothing), 64 leave noise enough chains to lose
-/// the -30 dB target.
+/// within one jitter of a line while `|a| < 8 J / L^2`. Fewer, longer blocks follow less
+/// acceleration (the bound falls as `1 / L^2`); more blocks give noise chains more free steps,
+/// enough to outscore a faint target.
 pub(crate) const BLOCKS: usize = 32;
 
 /// The largest turn, in slope bins a block: `a L / dv = 4` at `|a| = 8 J / L^2`, the largest
@@ -23,9 +22,8 @@ pub(crate) const MAX_TURN: i64 = 4;
 pub(crate) const MAX_CELLS: usize = 1 << 24;
 
 /// Chains walked back per turn for the rigid curves, from end cells more than `SPREAD` cells
-/// apart in slope or offset. On the acceptance generator's -30 dB seeds 14, 20 and 35, where
-/// no chain's seed is found, 500 a turn put the target's parabola first (other counts were not
-/// tried); the walks and fits cost less than the dynamic programming.
+/// apart in slope or offset: enough for a faint target's parabola to be among them where no
+/// chain's seed is found, while the walks and fits cost less than the dynamic programming.
 pub(crate) const ENDS: usize = 500;
 
 pub(crate) const SPREAD: i64 = 2;
@@ -227,7 +225,7 @@ pub(crate) fn row_totals(
         let row = &total[p * n_m + (from as i64 - shift) as usize..][..to - from];
         if first {
             // The first source is copied, not compared against a cleared row: clearing every
-            // row of every block and turn was a tenth of the search.
+            // row of every block and turn would cost a tenth of the search.
             best[..from].fill(0);
             best[from..to].copy_from_slice(row);
             best[to..].fill(0);

@@ -16,12 +16,12 @@
 //! `|turn| <= MAX_TURN`. Dynamic programming finds the chain with the largest summed score. A
 //! curve refitted through its photons, reweighted by the signal-noise mixture, gives the seed:
 //! the photons within two jitters of it. The growth then fits the seed and tests it for
-//! significance as any other seed (section 8 of `docs/algorithm.md`), or, contesting, keeps it
+//! significance as any other seed (section 8.1 of `docs/algorithm.md`), or, contesting, keeps it
 //! only where it explains more photons: the chain's own score decides nothing.
 //!
 //! A chain may step a slope bin aside in every block, and noise chains use that freedom: the
-//! best of them gains about a block's spread per block, and a target of some 140 photons at
-//! -30 dB can score no higher. So the chains ending at each turn's best cells are also
+//! best of them gains about a block's spread per block, and a faint target of a hundred-odd
+//! photons can score no higher. So the chains ending at each turn's best cells are also
 //! replaced by the parabola through their cells and rescored rigidly (the cells it passes).
 //! Where the chain's seed is refused, the best of these curves are carried onto the photons
 //! themselves (`refine`: a cell's score sees a photon only to its offset bin, and a parabola

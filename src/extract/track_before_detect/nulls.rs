@@ -26,9 +26,8 @@ const NULLS: usize = 16;
 /// curve, and `beta` comes out two to three times the spread of the best itself), so a count
 /// between the null's best and that `x` must beat `NULLS` nulls' bests, each one, and the
 /// value a Gumbel distribution fitted to them by its moments exceeds with probability
-/// `cfg.false_alarm / 2` (halved for the fit's own spread: on the 40 null bests of a -30 dB
-/// scene, the quantiles of fits to 16 of them give 1.8 times the stated rate, on average,
-/// under the fit to all 40).
+/// `cfg.false_alarm / 2` (halved for the fit's own spread: the quantiles of Gumbel fits to 16
+/// bests exceed at nearly twice the stated rate, against a fit to many more).
 pub(crate) struct Nulls<'a> {
     g: Grid,
     pass: &'a Pass,
@@ -39,7 +38,7 @@ pub(crate) struct Nulls<'a> {
     /// The bests of the nulls drawn, the first's included.
     bests: Vec<f64>,
     /// The totals' rows, reused from null to null so that their pages are touched once (a
-    /// fresh table a null was a quarter of its dynamic programming).
+    /// fresh table a null would cost a quarter of its dynamic programming).
     totals: Vec<Vec<u32>>,
 }
 
@@ -113,9 +112,8 @@ impl<'a> Nulls<'a> {
     /// polynomials a band can follow, not the freedom of a chain that may step aside in every
     /// block, nor that of the growth fitted to it: a find no better than noise's best
     /// parabolas owes its count to that freedom. Beating the first null's best alone is
-    /// chance's even odds: on a noise-only pass of 150 s at 10 Hz a growth that passed the
-    /// significance test (7.1 nats, 7.0 needed) counted 23 against that best's 21, and 23
-    /// against the sixth's.
+    /// chance's even odds: on a noise-only pass a growth can pass the significance test and
+    /// still count no more than the best of a few nulls.
     pub(crate) fn stands_above(&mut self, fit: &Piecewise) -> bool {
         let n = self.count(fit);
         self.beaten_by(n as f64)

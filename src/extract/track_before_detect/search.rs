@@ -21,10 +21,9 @@ pub(crate) fn dense(n: usize) -> bool {
     n as f64 >= blocks * (100.0 * blocks).ln()
 }
 
-/// Chains smoothed into seeds: those of the two turns with the largest totals. Measured on the
-/// acceptance generator's -30 dB seeds 1-12: one chain, mean F1/oracle 0.942 (two seeds at
-/// 0.74 and 0.81, their chains following a turn beside the target's and leaving it for the
-/// pass.s last seconds); two, 0.974 (one below 0.95, at 0.94).
+/// Chains smoothed into seeds: those of the two turns with the largest totals. On a faint
+/// target the target's turn and its neighbour's score alike, and the one chain that scores
+/// more may follow a turn beside the target's and leave it for the pass's last seconds.
 const TRIES: usize = 2;
 
 /// What one search gives.

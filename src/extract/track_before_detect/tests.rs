@@ -25,15 +25,15 @@ fn seed(sim: &Simulation) -> Vec<usize> {
 
 #[test]
 fn the_chain_follows_a_30_db_target() {
-    // Seed 3's best-scoring chain leaves the target over the pass's last 3 s (its seed held
-    // 92 of 132 signal photons); the second turn's follows it to the end.
+    // Seed 3's best-scoring chain leaves the target over the pass's last 3 s; the second
+    // turn's follows it to the end.
     for sim_seed in [3, 4] {
         let sim = faint(sim_seed);
         let seed = seed(&sim);
         let total = sim.truth.iter().filter(|&&s| s != 0).count();
         let held = seed.iter().filter(|&&i| sim.truth[i] != 0).count();
-        // Measured: seed 3 116 of 132 signal photons in a seed of 311, seed 4 all 160 in
-        // 376 (the band of 2 J holds 0.13 noise photons a pulse).
+        // At least 85 % of the signal photons, the seed at least a third signal (the band of
+        // 2 J holds 0.13 noise photons a pulse).
         assert!(
             held * 20 >= total * 17,
             "seed {sim_seed}: {held} of {total} signal photons"
@@ -113,8 +113,7 @@ fn the_rigid_curve_beats_the_null_on_a_target_and_not_on_noise() {
 #[test]
 fn a_curve_the_first_null_cannot_judge_is_judged_by_more() {
     // Seed 10 of the -30 dB preset: its refined rigid curve beats the first null's best
-    // but not that null's exponential tail (6.31 nats of the 6.91 needed, 2026-12-14),
-    // and beats the Gumbel quantile of 16 nulls' bests.
+    // but not that null's exponential tail, and beats the Gumbel quantile of 16 nulls' bests.
     let sim = faint(10);
     assert_follows(&sim, &rigid(&sim), 0.8);
 }
@@ -156,8 +155,8 @@ fn a_track_must_beat_the_nulls() {
 fn a_track_that_beats_the_first_null_alone_is_refused() {
     // Photons put on a parabola over a noise-only pass, one more each time, until it
     // counts more within J than the first null's best: as a chance alignment does on one
-    // noise pass in two (one that reached the significance test did on a 150 s pass at
-    // 10 Hz), so the nulls after the first must judge it.
+    // noise pass in two, even one that passes the significance test, so the nulls after the
+    // first must judge it.
     let sim = simulate(&Scenario::preset("noise").unwrap());
     let mut epochs = sim.photons.t.clone();
     epochs.sort_by(f64::total_cmp);
@@ -237,11 +236,10 @@ fn a_rigid_curve_is_carried_onto_its_photons() {
         c: truth.c + 2.5 / (half * half),
         ..truth
     };
-    // Measured (offsets in `cfg.jitter`, 1 cm; the scene's is 5 mm, 160 signal photons):
-    // shifted 276 against 174, within 0.09 of the signal's least-squares curve; bent 274
-    // against 165, within 0.39 (that curve is not the kernel's best). Before the kernel
-    // narrowed from round to round and the photons were gathered again each round, the
-    // bent curve stayed 3.6 off at the first block.
+    // Offsets in `cfg.jitter` (1 cm; the scene's is 5 mm, 160 signal photons): at every
+    // block's centre the refined curve lies within 0.2 of the signal's least-squares curve
+    // when shifted, 0.5 when bent (that curve is not the kernel's best), and its band gains
+    // at least half the signal photons.
     for (what, aside, near) in [("shifted", shifted, 0.2), ("bent", bent, 0.5)] {
         let [(count, fit)] = &refined(&g, &pass, (&pass.y, &none), cfg.jitter, &[aside])[..] else {
             panic!("{what}: no refined curve");
