@@ -1,6 +1,8 @@
 //! Small statistics the detector needs: Poisson tails, the signal-plus-noise mixture (EM), the
 //! band where a track's signal density beats the noise density, and Chauvenet's limit.
 
+use statrs::function::erf::erfc_inv;
+
 /// ln(k!) exactly for small k, by Stirling's series beyond (error < 1e-10).
 pub fn ln_factorial(k: u64) -> f64 {
     if k < 20 {
@@ -35,41 +37,12 @@ pub fn ln_poisson_tail(n: u64, mu: f64) -> f64 {
     (first + sum.ln()).min(0.0)
 }
 
-/// `erfc(x)` for `x >= 0` to a relative 1.2e-7 (the Chebyshev fit of Numerical Recipes, 6.2).
-pub fn erfc(x: f64) -> f64 {
-    let t = 1.0 / (1.0 + 0.5 * x.abs());
-    let c = [
-        -1.265_512_23,
-        1.000_023_68,
-        0.374_091_96,
-        0.096_784_18,
-        -0.186_288_06,
-        0.278_868_07,
-        -1.135_203_98,
-        1.488_515_87,
-        -0.822_152_23,
-        0.170_872_77,
-    ];
-    let poly = c.iter().rev().fold(0.0, |acc, &k| acc * t + k);
-    t * (-x * x + poly).exp()
-}
-
 /// Chauvenet's limit: the `|z|` beyond which `n` Gaussian draws are expected to leave less than
 /// half of one (`n P(|Z| > z) = 1/2`). A photon farther out is not the track's signal: in well-
 /// gated station data the photons there are the target's clutter, which the uniform noise model
 /// does not describe (the stations flag them noise).
 pub fn chauvenet(n: usize) -> f64 {
-    let n = n.max(1) as f64;
-    let (mut lo, mut hi) = (0.0, 40.0);
-    for _ in 0..60 {
-        let z = 0.5 * (lo + hi);
-        if n * erfc(z / std::f64::consts::SQRT_2) > 0.5 {
-            lo = z;
-        } else {
-            hi = z;
-        }
-    }
-    0.5 * (lo + hi)
+    std::f64::consts::SQRT_2 * erfc_inv(0.5 / n.max(1) as f64)
 }
 
 /// A Gaussian signal of `p` photons per pulse with spread `sigma`, over noise of `rho` photons
@@ -166,6 +139,8 @@ pub fn band(sigma: f64, p: f64, rho: f64) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
+    use statrs::function::erf::erfc;
+
     use super::*;
 
     #[test]
@@ -223,15 +198,12 @@ mod tests {
 
     #[test]
     fn chauvenet_leaves_half_a_draw_beyond_its_limit() {
-        // erfc against known values, then the limit's defining equation and familiar points:
-        // 1.96 for n = 10 (P = 0.05), 3.48 for n = 1000.
-        assert!((erfc(0.0) - 1.0).abs() < 1e-7);
-        assert!((erfc(1.0) - 0.157_299_207).abs() < 1e-7);
-        assert!((erfc(3.0) / 2.209_049_7e-5 - 1.0).abs() < 1e-6);
+        // The limit's defining equation and familiar points: 1.96 for n = 10 (P = 0.05), 3.48
+        // for n = 1000.
         for n in [2, 10, 150, 1000, 100_000] {
             let z = chauvenet(n);
             let beyond = n as f64 * erfc(z / std::f64::consts::SQRT_2);
-            assert!((beyond - 0.5).abs() < 1e-6, "n {n}: {beyond}");
+            assert!((beyond - 0.5).abs() < 1e-12, "n {n}: {beyond}");
         }
         assert!((chauvenet(10) - 1.96).abs() < 0.005);
         assert!((chauvenet(1000) - 3.48).abs() < 0.005);

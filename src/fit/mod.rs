@@ -171,27 +171,45 @@ pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize, squared: bo
             wt(i)
         }
     };
+    // Least squares by QR of the weighted design matrix with the targets as a last column, in
+    // blocks of rows so that memory stays bounded whatever the count: each block's rows are
+    // stacked under the triangle so far and factored again, leaving `[R, Q^T b]`. QR works on
+    // the design matrix itself, not on its square, so it keeps the digits the normal
+    // equations' condition number would cost.
     let m = deg + 1;
-    let mut ata = DMatrix::<f64>::zeros(m, m);
-    let mut atb = DVector::<f64>::zeros(m);
-    let mut phi = vec![0.0; m];
-    for (i, &ti) in t.iter().enumerate() {
-        let x = (ti - t0) / scale;
-        let (u, wi) = (target(i), weight(i));
-        phi[0] = 1.0;
-        for k in 1..m {
-            phi[k] = phi[k - 1] * x;
-        }
-        for a in 0..m {
-            atb[a] += wi * phi[a] * u;
-            for b in 0..m {
-                ata[(a, b)] += wi * phi[a] * phi[b];
+    let mut tri = DMatrix::<f64>::zeros(0, m + 1);
+    let mut rows = 0;
+    while rows < n {
+        let take = (n - rows).min(QR_BLOCK);
+        // Rows of zeros pad a short stack: they change no sum of squares, and the
+        // factorisation then always sees at least as many rows as columns.
+        let mut a = DMatrix::<f64>::zeros((tri.nrows() + take).max(m + 1), m + 1);
+        a.view_mut((0, 0), (tri.nrows(), m + 1)).copy_from(&tri);
+        for k in 0..take {
+            let i = rows + k;
+            let x = (t[i] - t0) / scale;
+            let sw = weight(i).sqrt();
+            let row = tri.nrows() + k;
+            let mut phi = 1.0;
+            for j in 0..m {
+                a[(row, j)] = sw * phi;
+                phi *= x;
             }
+            a[(row, m)] = sw * target(i);
         }
+        tri = a.qr().r();
+        rows += take;
     }
-    let inv = ata.try_inverse()?;
-    let c = &inv * atb;
-    if c.iter().any(|v| !v.is_finite()) {
+    if (0..m).any(|k| tri[(k, k)] == 0.0) {
+        return None;
+    }
+    let tri_r = tri.view((0, 0), (m, m)).upper_triangle();
+    let qtb: DVector<f64> = tri.view((0, m), (m, 1)).column(0).into_owned();
+    let c = tri_r.solve_upper_triangular(&qtb)?;
+    let r_inv = tri_r.solve_upper_triangular(&DMatrix::identity(m, m))?;
+    // (A^T W A)^-1 = R^-1 R^-T.
+    let inv = &r_inv * r_inv.transpose();
+    if c.iter().chain(inv.iter()).any(|v| !v.is_finite()) {
         return None;
     }
     let poly = Poly {
@@ -214,9 +232,13 @@ pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize, squared: bo
     })
 }
 
+/// Rows factored at once by `fit_poly`'s QR: a few hundred kilobytes of matrix, whatever the
+/// photon count.
+const QR_BLOCK: usize = 4096;
+
 /// "Strong" evidence on Kass and Raftery's scale, for [`Model::evidence`]: smallest-BIC
-/// alone takes a chance term now and then (on the acceptance mirror's -20 dB quadratic, a cubic
-/// even from the true photons alone), and a spurious term costs the ends of a trajectory most.
+/// alone takes a chance term now and then (a quadratic's own photons can favour a cubic by a
+/// small margin), and a spurious term costs the ends of a trajectory most.
 pub const STRONG_EVIDENCE: f64 = 6.0;
 
 /// Degrees the squared model may take beyond the range model's largest. A pass's squared

@@ -40,24 +40,25 @@ pub fn write_atomically_or<T>(
     let name = path
         .file_name()
         .ok_or_else(|| Error::file(path, "not a file name"))?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let file = std::fs::File::create(&tmp).map_err(io)?;
-        let mut w = BufWriter::new(file);
-        let value = body(&mut w)?;
-        let file = w.into_inner().map_err(|e| io(e.into_error()))?;
-        file.sync_all().map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)?;
-        Ok(value)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    // Beside the target, so the rename stays on one file system; readable as a file created
+    // plainly would be (tempfile's own default is the owner alone).
+    let prefix = format!(".{}.", name.to_string_lossy());
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(".tmp");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
-    result
+    // Dropped on any error, the temporary file is removed.
+    let mut tmp = builder.tempfile_in(dir).map_err(io)?;
+    let mut w = BufWriter::new(tmp.as_file_mut());
+    let value = body(&mut w)?;
+    w.flush().map_err(io)?;
+    drop(w);
+    tmp.as_file().sync_all().map_err(io)?;
+    tmp.persist(path).map_err(|e| io(e.error))?;
+    Ok(value)
 }
 
 /// `-` is standard input or output.
