@@ -115,7 +115,7 @@ fn track_before_detect(c: &mut Criterion) {
         let sim = simulate(&Scenario::preset(preset).unwrap());
         g.throughput(Throughput::Elements(sim.photons.len() as u64));
         g.bench_with_input(BenchmarkId::new("search", preset), &sim.photons, |b, p| {
-            b.iter(|| vbspc::extract::track_before_detect::seed_of(p, &cfg).unwrap())
+            b.iter(|| vbspc::extract::track_before_detect::search::seed_of(p, &cfg).unwrap())
         });
     }
     g.finish();
