@@ -1,29 +1,42 @@
 #!/usr/bin/env bash
-# The GPU benchmark, for a machine with a real GPU: builds, holds GPU == CPU on that adapter,
-# then times a simulated night (1 h, 1 kHz, -20 dB: about 7 million photons) through
-# `vbspc extract --backend gpu`, and a slice of it on both backends for the ratio.
+# The GPU benchmark, for a machine with a real GPU: holds GPU == CPU on that adapter (the
+# pipeline's gpu_ tests), then times a simulated night (1 h, 1 kHz, -20 dB: about 7 million
+# photons) through `vbspc extract --backend gpu`, and a slice of it on both backends for the
+# ratio. Prints each extract's `--timings` as it goes, then one markdown table of the figures.
 #
 #   benches/gpu.sh [MINUTES]      MINUTES of night (default 60); SLICE=5 minutes for the ratio
 #
-# The CPU side runs with RAYON_NUM_THREADS=${CPU_THREADS:-2}: the 2-core CPU backend the
-# target (>= 20x) is stated against. Everything lands in ${OUT:-target/gpu-bench}.
+# BIN: the vbspc binary (default target/release/vbspc, built with `cargo build --release`
+# when BIN is not given). SKIP_TESTS=1 leaves out the equivalence tests (they need cargo and
+# the source). The CPU side runs with RAYON_NUM_THREADS=${CPU_THREADS:-2}: the 2-core CPU
+# backend the target (>= 20x) is stated against. Everything lands in ${OUT:-target/gpu-bench}.
 set -euo pipefail
+case ${BIN:-} in */*) BIN=$(cd "$(dirname "$BIN")" && pwd)/$(basename "$BIN") ;; esac
+if [ -n "${OUT:-}" ]; then mkdir -p "$OUT" && OUT=$(cd "$OUT" && pwd); fi
+cd "$(dirname "$0")/.."
 minutes=${1:-60}
 slice=${SLICE:-5}
 threads=${CPU_THREADS:-2}
 out=${OUT:-target/gpu-bench}
 mkdir -p "$out"
-bin=target/release/vbspc
 pairs=1e11 # the night needs windows far beyond the default pair budget
+if [ -n "${BIN:-}" ]; then
+  bin=$BIN
+else
+  bin=target/release/vbspc
+  cargo build --release --quiet
+fi
+[ -x "$bin" ] || { echo "gpu.sh: $bin is not an executable" >&2; exit 1; }
 
-cargo build --release --quiet
 "$bin" devices 2>&1 | grep -v XDG_RUNTIME
-# The equivalence tests on this adapter; CI=true turns a missing adapter into a failure.
-CI=true cargo test --release --quiet --test pipeline gpu_ 2>&1 | grep -E "test result|FAILED|panicked"
+if [ -z "${SKIP_TESTS:-}" ]; then
+  # The equivalence tests on this adapter; CI=true turns a missing adapter into a failure.
+  CI=true cargo test --release --quiet --test pipeline gpu_ 2>&1 | grep -E "test result|FAILED|panicked"
+fi
 
 now() { date +%s.%N; }
 ratio() { awk -v a="$1" -v b="$2" 'BEGIN {printf "%.1f", a / b}'; }
-# extract BACKEND INPUT LABELS [env...]: runs it, prints its report, sets $wall and $vote_ms.
+# extract BACKEND INPUT LABELS [env...]: runs it, prints its report, sets $wall, $vote_ms, $pairs_voted.
 extract() {
   local backend=$1 input=$2 labels=$3
   shift 3
@@ -33,21 +46,37 @@ extract() {
     --max-pairs "$pairs" 2>"$log"
   wall=$(awk -v a="$t0" -v b="$(now)" 'BEGIN {printf "%.2f", b - a}')
   vote_ms=$(awk '$1 == "vote" && $2 ~ /^[0-9.]+$/ {print $2}' "$log")
+  pairs_voted=$(awk '$1 == "pairs" && $2 == "voted" {print $3}' "$log")
   grep -v XDG_RUNTIME "$log" | sed 's/^/    /'
 }
+photons() { echo $(($(wc -l <"$1") - 1)); }
 
 echo "== slice: $slice min of the night on both backends"
 "$bin" simulate --preset night --duration $((slice * 60)) --output "$out/slice.csv" 2>&1 | grep -v XDG_RUNTIME
 extract gpu "$out/slice.csv" "$out/slice.gpu.csv"
-gpu_wall=$wall gpu_vote=$vote_ms
+gpu_wall=$wall gpu_vote=$vote_ms slice_pairs=$pairs_voted
 extract cpu "$out/slice.csv" "$out/slice.cpu.csv" RAYON_NUM_THREADS="$threads"
 cpu_wall=$wall cpu_vote=$vote_ms
-cmp "$out/slice.gpu.csv" "$out/slice.cpu.csv" && echo "    labels: GPU == CPU"
+same=no
+cmp -s "$out/slice.gpu.csv" "$out/slice.cpu.csv" && same=yes
+echo "    labels GPU == CPU: $same"
 echo "    vote stage: cpu ($threads threads) ${cpu_vote} ms, gpu ${gpu_vote} ms: $(ratio "$cpu_vote" "$gpu_vote")x"
 echo "    whole process: cpu ${cpu_wall} s, gpu ${gpu_wall} s: $(ratio "$cpu_wall" "$gpu_wall")x"
 
 echo "== night: $minutes min on the GPU"
 "$bin" simulate --preset night --duration $((minutes * 60)) --output "$out/night.csv" 2>&1 | grep -v XDG_RUNTIME
 extract gpu "$out/night.csv" "$out/night.gpu.csv"
+night_wall=$wall night_vote=$vote_ms night_pairs=$pairs_voted
 echo "    wall: $wall s"
-"$bin" score "$out/night.csv" "$out/night.gpu.csv" | sed 's/^/    /'
+score=$("$bin" score "$out/night.csv" "$out/night.gpu.csv")
+echo "$score" | sed 's/^/    /'
+f1=$(echo "$score" | awk '{for (i = 1; i < NF; i++) if ($i == "F1") print $(i + 1)}' | tail -1)
+adapter=$("$bin" devices 2>&1 | grep -v XDG_RUNTIME | head -1)
+
+echo
+echo "GPU: $adapter; CPU: $threads threads of $(nproc) cores"
+echo
+echo "| scene | photons | pairs voted | vote stage CPU | vote stage GPU | CPU / GPU | whole process CPU | whole process GPU | CPU / GPU | labels GPU == CPU |"
+echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"
+echo "| night, $slice min | $(photons "$out/slice.csv") | $slice_pairs | ${cpu_vote} ms | ${gpu_vote} ms | $(ratio "$cpu_vote" "$gpu_vote") | ${cpu_wall} s | ${gpu_wall} s | $(ratio "$cpu_wall" "$gpu_wall") | $same |"
+echo "| night, $minutes min (F1 $f1) | $(photons "$out/night.csv") | $night_pairs | - | ${night_vote} ms | - | - | ${night_wall} s | - | - |"
