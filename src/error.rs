@@ -10,6 +10,9 @@ pub struct Error {
     pub line: Option<usize>,
     pub field: Option<String>,
     pub message: String,
+    /// A usage error (a flag's value, flags that contradict each other): exit status 2, where
+    /// an error in the data or at run time is 1.
+    pub usage: bool,
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
@@ -21,6 +24,7 @@ impl Error {
             line: None,
             field: None,
             message: message.into(),
+            usage: false,
         }
     }
 
@@ -31,6 +35,7 @@ impl Error {
             line: Some(line),
             field: field.map(str::to_string),
             message: message.into(),
+            usage: false,
         }
     }
 
@@ -41,6 +46,23 @@ impl Error {
             line: None,
             field: None,
             message: message.into(),
+            usage: false,
+        }
+    }
+
+    /// A usage error: what the user asked for cannot be done as asked.
+    pub fn usage(message: impl Into<String>) -> Self {
+        Error {
+            usage: true,
+            ..Error::new(message)
+        }
+    }
+
+    /// The same error, counted as a usage error.
+    pub fn as_usage(self) -> Self {
+        Error {
+            usage: true,
+            ..self
         }
     }
 

@@ -16,6 +16,10 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Print no notices (the CPU fallback, per-pass summaries, progress); errors and warnings
+    /// still go to standard error.
+    #[arg(short, long, global = true)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
@@ -26,7 +30,7 @@ enum Command {
     Plot(cli::plot::PlotArgs),
     /// Simulate a pass: photons with a `truth` column, and the truth as JSON.
     Simulate(cli::simulate::SimulateArgs),
-    /// Score labels against a simulated truth (the `truth` column).
+    /// Score labels against a simulated truth (the `truth` column) or a CRD file's station flags.
     Score(cli::score::ScoreArgs),
     /// Every pass of every file (CRD or photon CSV) into a folder, streamed and resumable.
     Batch(cli::batch::BatchArgs),
@@ -36,7 +40,7 @@ enum Command {
     /// A Monte Carlo sweep (SPEC.toml or a built-in: fig8a, fig8b) into a folder; resumable and
     /// shardable (--shard i/N, e.g. a Slurm job array), merged by `vbspc merge`.
     Study(cli::study::StudyArgs),
-    /// Joins the folders of a sharded study into exactly what one unsharded run writes.
+    /// Joins the folders of a sharded study or batch into exactly what one unsharded run writes.
     Merge(cli::merge::MergeArgs),
     /// List the GPU adapters wgpu can see.
     Devices,
@@ -46,9 +50,20 @@ enum Command {
     Demo(cli::demo::DemoArgs),
 }
 
+/// Exit status: 0 success, 1 an error in the data or at run time, 2 a usage error (clap's own
+/// included). A closed pipe (`vbspc ... | head`) ends the program quietly, as it does any
+/// filter: SIGPIPE's default action, which Rust's runtime sets aside, is restored.
 fn main() -> ExitCode {
+    #[cfg(unix)]
+    // SAFETY: called first, before any thread exists; SIG_DFL is a valid disposition.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     vbspc::gpu::quiet_headless_vulkan();
-    let result = match Cli::parse().command {
+    let cli = Cli::parse();
+    cli::set_quiet(cli.quiet);
+    vbspc::jobs::progress::hide(cli.quiet);
+    let result = match cli.command {
         Command::Extract(a) => cli::extract::run(a),
         Command::Plot(a) => cli::plot::run(a),
         Command::Simulate(a) => cli::simulate::run(a),
@@ -65,7 +80,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(2)
+            ExitCode::from(if e.usage { 2 } else { 1 })
         }
     }
 }

@@ -31,6 +31,24 @@ impl Method<'_> {
         }
     }
 
+    /// What decides the results, whichever backend runs it: the method and its inputs (Hough's
+    /// memory budget, O-C's prediction by a checksum of its values). Backends give identical
+    /// results, so they are left out.
+    pub fn settings(&self) -> String {
+        match self {
+            Method::Vbspc(_) => "vbspc".into(),
+            Method::Oc(p) => {
+                // FNV-1a over the prediction's values as printed: stable across runs and builds.
+                let text = format!("{p:?}");
+                let sum = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+                    (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+                });
+                format!("oc, prediction {sum:016x}")
+            }
+            Method::Hough { memory, .. } => format!("hough, memory {memory} B"),
+        }
+    }
+
     /// What ran, for the user: the method and where.
     pub fn describe(&self) -> String {
         match self {

@@ -2,7 +2,11 @@
 //! calling everything noise already scores accuracy 0.99) and the fitted trajectory's RMS error
 //! against the truth.
 
+use std::path::Path;
+
 use serde::Serialize;
+
+use crate::error::{Error, Result};
 
 use crate::fit::fit_poly;
 use crate::fit::horner;
@@ -33,6 +37,42 @@ fn ratio(a: usize, b: usize) -> f64 {
     } else {
         a as f64 / b as f64
     }
+}
+
+/// Checks that the labelled rows are the photons' rows, in the same order: the same count, and
+/// each row's `t` and `range` within a micro-unit (labels carry their input's columns), so that
+/// labels of other photons, or of the same ones shuffled, are an error and not a score.
+pub fn same_rows(photons: &Photons, labelled: &Photons, labels: &Path) -> Result<()> {
+    if photons.len() != labelled.len() {
+        return Err(Error::file(
+            labels,
+            format!(
+                "{} rows, but the photons have {}; score labels against the photons they label",
+                labelled.len(),
+                photons.len()
+            ),
+        ));
+    }
+    let columns = [
+        ("t", &photons.t, &labelled.t),
+        ("range", &photons.range, &labelled.range),
+    ];
+    for i in 0..photons.len() {
+        for (name, a, b) in columns {
+            if (a[i] - b[i]).abs() > 1e-6 {
+                return Err(Error::at(
+                    labels,
+                    i + 2,
+                    Some(name),
+                    format!(
+                        "{} does not match the photons' {} in that row; the labels are of other photons, or in another order",
+                        b[i], a[i]
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Signal/noise agreement of `labels` with `truth` (0 = noise, k = target k in both).

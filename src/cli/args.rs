@@ -74,7 +74,7 @@ impl RunArgs {
             max_targets: self.max_targets,
             max_pairs: self.max_pairs,
         };
-        cfg.validate()?;
+        cfg.validate().map_err(Error::as_usage)?;
         Ok(cfg)
     }
 
@@ -97,7 +97,7 @@ impl RunArgs {
                 tools.prediction = Some(match (&self.prediction, own) {
                     (Some(p), _) => Prediction::read(p)?,
                     (None, Some(p)) => p,
-                    (None, None) => return Err(Error::new(
+                    (None, None) => return Err(Error::usage(
                         "--method oc needs --prediction PRED.csv (columns t, range) or TRAJ.json",
                     )),
                 })
@@ -136,20 +136,35 @@ impl Tools {
     }
 }
 
-/// A memory size in MiB as bytes.
+/// A memory size in MiB as bytes, at most what the machine has available.
 pub fn mib(v: f64, name: &str) -> Result<u64> {
-    if v.is_finite() && v > 0.0 && v < 1e7 {
-        Ok((v * (1u64 << 20) as f64) as u64)
-    } else {
-        Err(Error::new(format!(
+    if !(v.is_finite() && v > 0.0 && v < 1e7) {
+        return Err(Error::usage(format!(
             "--{name} must be a positive number of MiB, not {v}"
-        )))
+        )));
     }
+    let bytes = (v * (1u64 << 20) as f64) as u64;
+    match available_memory() {
+        Some(free) if bytes > free => Err(Error::usage(format!(
+            "--{name} {v} MiB is more than this machine has available ({} MiB)",
+            free >> 20
+        ))),
+        _ => Ok(bytes),
+    }
+}
+
+/// The memory the kernel says is available to a new allocation (Linux's `MemAvailable`), where
+/// it says.
+fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib << 10)
 }
 
 /// Where the library's notices (a CPU fallback) go: stderr.
 pub fn notice(m: &str) {
-    eprintln!("{m}");
+    crate::cli::say!("{m}");
 }
 
 pub fn scenario(
@@ -163,7 +178,7 @@ pub fn scenario(
             Scenario::from_toml(p, &std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?)?
         }
         None => Scenario::preset(preset).ok_or_else(|| {
-            Error::new(format!(
+            Error::usage(format!(
                 "no preset '{preset}'; presets: {}",
                 Scenario::PRESETS.join(", ")
             ))

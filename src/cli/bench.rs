@@ -17,16 +17,19 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 3)]
     runs: usize,
     /// Write bench_methods.csv, bench_scaling.csv and bench_scaling.svg/.png here.
-    #[arg(long)]
+    #[arg(long, short = 'o', visible_alias = "output")]
     out: Option<PathBuf>,
     /// Skip the scaling sweep (a few minutes on two cores; its largest input, 10^7
     /// photons, takes about 1.5 GB).
     #[arg(long)]
     no_scaling: bool,
+    /// auto: GPU rows where an adapter exists (a software one too); gpu: insist; cpu: CPU rows only.
     #[arg(long, value_enum, default_value = "auto")]
     backend: Choice,
+    /// Prefer the GPU adapter whose name contains this (case-insensitive).
     #[arg(long)]
     adapter: Option<String>,
+    /// The Hough accumulator's memory budget (MiB); it sets the grid resolution.
     #[arg(long, default_value_t = 64.0)]
     hough_memory: f64,
 }

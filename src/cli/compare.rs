@@ -23,6 +23,7 @@ pub struct CompareArgs {
     /// Runs, with seeds from the scenario's seed on.
     #[arg(long, default_value_t = 10)]
     runs: usize,
+    /// The first run's seed (default: the scene's own).
     #[arg(long)]
     seed: Option<u64>,
     /// The time bias (s) of the prediction O-C gets.
@@ -34,10 +35,11 @@ pub struct CompareArgs {
     /// auto: GPU rows when an adapter exists; gpu: insist; cpu: CPU rows only.
     #[arg(long, value_enum, default_value = "auto")]
     backend: Choice,
+    /// Prefer the GPU adapter whose name contains this (case-insensitive).
     #[arg(long)]
     adapter: Option<String>,
     /// Also write the table as CSV.
-    #[arg(long)]
+    #[arg(long, short = 'o', visible_aliases = ["out", "output"])]
     csv: Option<PathBuf>,
 }
 
@@ -55,10 +57,12 @@ pub fn run(args: CompareArgs) -> Result<()> {
     } = args;
     let sc = scenario(&preset, file.as_deref(), seed, None)?;
     if runs == 0 {
-        return Err(Error::new("--runs must be at least 1"));
+        return Err(Error::usage("--runs must be at least 1"));
     }
     if !prediction_bias.is_finite() {
-        return Err(Error::new("--prediction-bias must be a number of seconds"));
+        return Err(Error::usage(
+            "--prediction-bias must be a number of seconds",
+        ));
     }
     let gpu = backend::gpu_for(backend, adapter.as_deref(), notice)?;
     let setup = Setup {

@@ -13,6 +13,7 @@ use crate::cli::score::print_score;
 
 #[derive(Args)]
 pub struct DemoArgs {
+    /// The scene to simulate (see `vbspc simulate --list`).
     #[arg(long, default_value = "table1")]
     preset: String,
     #[command(flatten)]

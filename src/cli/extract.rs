@@ -5,24 +5,34 @@ use std::path::PathBuf;
 use clap::Args;
 
 use vbspc::error::{Error, Result};
+use vbspc::io::output::is_std;
 use vbspc::jobs::job::extract_file;
-use vbspc::jobs::report::{Outputs, PassReport, Reading};
+use vbspc::jobs::report::{Format, Outputs, PassReport, Reading};
 
 use crate::cli::args::RunArgs;
 
 #[derive(Args)]
 pub struct ExtractArgs {
-    /// Photon table (CSV; `-` reads standard input) or CRD full-rate file (.frd, .fr2, .crd).
+    /// Photon table (CSV) or CRD full-rate file, told by content (a first record `H1` is CRD,
+    /// whatever the name); `-` reads standard input.
     input: PathBuf,
+    /// Read the input as this format instead of telling it by content.
+    #[arg(long, value_enum)]
+    format: Option<Format>,
     /// LABELS.csv: every input row and column plus `target` (0 = noise); `-` writes standard output.
-    #[arg(long, short)]
+    #[arg(long, short, visible_alias = "out")]
     output: PathBuf,
-    /// TRAJ.json: the fitted trajectories as polynomial segments.
+    /// TRAJ.json: the fitted trajectories as polynomial segments; `-` writes standard output.
     #[arg(long)]
     trajectories: Option<PathBuf>,
-    /// For CRD input: a copy of the file with filter flags set from the labels.
+    /// For CRD input: a copy of the file with filter flags set from the labels (under
+    /// --lenient, the malformed records skipped keep their bytes); `-` writes standard output.
     #[arg(long)]
     crd_out: Option<PathBuf>,
+    /// For CRD input: set the input file's own filter flags from the labels, keeping the
+    /// original beside it as INPUT.bak (which must not exist yet).
+    #[arg(long, conflicts_with = "crd_out")]
+    in_place: bool,
     /// Count malformed CRD records as warnings instead of failing.
     #[arg(long)]
     lenient: bool,
@@ -40,9 +50,11 @@ pub struct ExtractArgs {
 pub fn run(args: ExtractArgs) -> Result<()> {
     let ExtractArgs {
         input,
+        format,
         output,
         trajectories,
         crd_out,
+        in_place,
         lenient,
         block_photons,
         timings,
@@ -51,15 +63,31 @@ pub fn run(args: ExtractArgs) -> Result<()> {
     let cfg = run.config()?;
     let tools = run.tools(None)?;
     let method = tools.method();
+    if in_place && (is_std(&input) || format == Some(Format::Csv)) {
+        return Err(Error::usage(
+            "--in-place rewrites a CRD file's flags; it needs a CRD file as input",
+        ));
+    }
+    let backup = in_place.then(|| {
+        let mut name = input.clone().into_os_string();
+        name.push(".bak");
+        PathBuf::from(name)
+    });
     let out = Outputs {
         labels: output,
         trajectories,
-        crd_out,
+        crd_out: if in_place {
+            Some(input.clone())
+        } else {
+            crd_out
+        },
+        backup,
     };
     if block_photons == 0 {
-        return Err(Error::new("--block-photons must be at least 1"));
+        return Err(Error::usage("--block-photons must be at least 1"));
     }
     let reading = Reading {
+        format,
         lenient,
         block: block_photons,
     };
@@ -78,13 +106,13 @@ pub fn run(args: ExtractArgs) -> Result<()> {
         ex,
     } in &report.passes
     {
-        eprintln!(
+        crate::cli::say!(
             "{name}: {n} photons, {} target(s), {found} signal photons, {}",
             ex.tracks.len(),
             method.describe()
         );
         for note in &ex.notes {
-            eprintln!("  note: {note}");
+            crate::cli::say!("  note: {note}");
         }
         if timings {
             // One line per stage, summed over the windows the search tried.

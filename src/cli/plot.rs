@@ -1,10 +1,11 @@
 //! `vbspc plot`: plot a labelled pass: photons coloured by target, with the fitted trajectories.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 
 use vbspc::error::Result;
+use vbspc::io::output::RunOutputs;
 use vbspc::io::table;
 
 #[derive(Args)]
@@ -15,8 +16,9 @@ pub struct PlotArgs {
     #[arg(long)]
     trajectories: Option<PathBuf>,
     /// FIG.svg or FIG.png.
-    #[arg(long, short)]
+    #[arg(long, short, visible_alias = "out")]
     output: PathBuf,
+    /// The figure's title.
     #[arg(long, default_value = "photons by label, with the fitted trajectories")]
     title: String,
 }
@@ -28,6 +30,10 @@ pub fn run(args: PlotArgs) -> Result<()> {
         output,
         title,
     } = args;
+    let inputs: Vec<&Path> = std::iter::once(labels.as_path())
+        .chain(trajectories.as_deref())
+        .collect();
+    RunOutputs::check(&inputs, &[("--output", Some(&output))])?;
     let photons = table::read_photons(&labels)?;
     let targets = table::read_targets(&labels, "target")?;
     let curves = match trajectories {

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use vbspc::error::{Error, Result};
+use vbspc::io::output::RunOutputs;
 use vbspc::sim::{simulate, simulate_crd, write_simulation, Scenario, Truth};
 
 use crate::cli::args::scenario;
@@ -27,7 +28,9 @@ pub struct SimulateArgs {
     /// more than one needs a CRD output (.frd), whose filter flags are then the truth.
     #[arg(long, default_value_t = 1)]
     passes: u32,
-    #[arg(long, short)]
+    /// PHOTONS.csv (t, range, truth), or a CRD file (.frd) whose filter flags are the truth;
+    /// `-` writes standard output.
+    #[arg(long, short, visible_alias = "out")]
     output: Option<PathBuf>,
     /// truth.json: the scenario with its true polynomials.
     #[arg(long)]
@@ -53,26 +56,33 @@ pub fn run(args: SimulateArgs) -> Result<()> {
         return Ok(());
     }
     let sc = scenario(&preset, file.as_deref(), seed, duration)?;
-    let output = output.ok_or_else(|| Error::new("simulate needs --output PHOTONS.csv"))?;
+    let output = output.ok_or_else(|| Error::usage("simulate needs --output PHOTONS.csv"))?;
+    let written = RunOutputs::check(
+        &[],
+        &[("--output", Some(&output)), ("--truth", truth.as_deref())],
+    )?;
     if vbspc::io::crd::is_crd_path(&output) {
         let photons = simulate_crd(&sc, passes, &output)?;
-        eprintln!(
+        crate::cli::say!(
             "{passes} pass(es), {photons} photons written as CRD (flags: 2 = signal, 1 = noise)"
         );
         return Ok(());
     }
     if passes != 1 {
-        return Err(Error::new(
+        return Err(Error::usage(
             "--passes needs a CRD output (--output NIGHT.frd)",
         ));
     }
     let sim = simulate(&sc);
-    write_simulation(&sim, &output)?;
-    if let Some(p) = truth {
-        Truth::of(&sc, &sim).write(&p)?;
-    }
+    written.undo_on_error((|| {
+        write_simulation(&sim, &output)?;
+        match &truth {
+            Some(p) => Truth::of(&sc, &sim).write(p),
+            None => Ok(()),
+        }
+    })())?;
     let signal = sim.truth.iter().filter(|&&k| k != 0).count();
-    eprintln!(
+    crate::cli::say!(
         "{} pulses, {} photons ({signal} signal), noise {:.3} per pulse",
         sim.n_pulses,
         sim.photons.len(),

@@ -14,9 +14,12 @@ use crate::cli::args::notice;
 pub struct StudyArgs {
     /// The spec file; or --builtin.
     spec: Option<PathBuf>,
+    /// A built-in spec instead of a file: fig8a (accuracy against T) or fig8b (against P_s at
+    /// -10, -20 and -30 dB).
     #[arg(long)]
     builtin: Option<String>,
-    #[arg(long)]
+    /// The study's folder: runs.csv, summary.csv, times.csv and the figures; a rerun resumes.
+    #[arg(long, short = 'o', visible_alias = "output")]
     out: PathBuf,
     /// Run only the i-th of N deterministic slices of the runs.
     #[arg(long, default_value = "0/1")]
@@ -47,20 +50,20 @@ pub fn run(args: StudyArgs) -> Result<()> {
         ),
         (None, Some(name)) => (study::Spec::builtin(name)?.to_string(), PathBuf::from(name)),
         _ => {
-            return Err(Error::new(
+            return Err(Error::usage(
                 "study needs a SPEC.toml or --builtin NAME, not both",
             ))
         }
     };
     let s = study::Spec::parse(&path, &text)?;
-    let shard = study::Shard::parse(&shard).map_err(Error::new)?;
+    let shard = study::Shard::parse(&shard).map_err(Error::usage)?;
     let clock = std::time::Instant::now();
     let gpu = match backend {
         Choice::Cpu => None,
         choice => Some(backend::select(choice, adapter.as_deref(), notice)?),
     };
     let done = study::run(&s, &text, &out, shard, true, gpu.as_deref())?;
-    eprintln!(
+    crate::cli::say!(
         "{} point(s) x {} run(s), shard {}/{}: {done} point part(s) run in {:.1} s, the rest already complete; {}",
         s.points(),
         s.runs,

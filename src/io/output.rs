@@ -2,7 +2,7 @@
 //! reader (or a crash) never sees half a file; and the trajectory JSON.
 
 use std::io::{BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -42,6 +42,15 @@ pub fn write_atomically_or<T>(
         .ok_or_else(|| Error::file(path, "not a file name"))?;
     // Beside the target, so the rename stays on one file system; readable as a file created
     // plainly would be (tempfile's own default is the owner alone).
+    if !dir.is_dir() {
+        return Err(Error::file(
+            path,
+            format!(
+                "the folder {} does not exist; create it first",
+                dir.display()
+            ),
+        ));
+    }
     let prefix = format!(".{}.", name.to_string_lossy());
     let mut builder = tempfile::Builder::new();
     builder.prefix(&prefix).suffix(".tmp");
@@ -59,6 +68,115 @@ pub fn write_atomically_or<T>(
     tmp.as_file().sync_all().map_err(io)?;
     tmp.persist(path).map_err(|e| io(e.error))?;
     Ok(value)
+}
+
+/// The files one run writes, checked before any work and undone after a failure: no output may
+/// be an input or another output of the same run (`-`, standard output, is neither), and a run
+/// that fails removes every output it had already written, so nothing half-done survives it.
+pub struct RunOutputs {
+    /// Flag, path and what the path held before the run (`None`: nothing).
+    written: Vec<(String, PathBuf, Option<Stamp>)>,
+}
+
+/// What identifies a file's content as it was: a rewrite (an atomic rename) changes it.
+#[derive(Clone, Debug, PartialEq)]
+struct Stamp {
+    len: u64,
+    modified: Option<std::time::SystemTime>,
+    #[cfg(unix)]
+    inode: (u64, u64),
+}
+
+fn stamp(path: &Path) -> Option<Stamp> {
+    let m = std::fs::metadata(path).ok()?;
+    Some(Stamp {
+        len: m.len(),
+        modified: m.modified().ok(),
+        #[cfg(unix)]
+        inode: {
+            use std::os::unix::fs::MetadataExt;
+            (m.dev(), m.ino())
+        },
+    })
+}
+
+/// Whether two paths name one file: the same device and inode where both exist (hard links and
+/// symbolic links alike), else the same absolute path once the folders' links are resolved.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+        use std::os::unix::fs::MetadataExt;
+        return (x.dev(), x.ino()) == (y.dev(), y.ino());
+    }
+    let resolved = |p: &Path| -> Option<PathBuf> {
+        if let Ok(c) = p.canonicalize() {
+            return Some(c);
+        }
+        let parent = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        Some(parent.canonicalize().ok()?.join(p.file_name()?))
+    };
+    match (resolved(a), resolved(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+impl RunOutputs {
+    /// Checks `outputs` (flag, path; `None` where not asked for) against `inputs` and each other.
+    pub fn check(inputs: &[&Path], outputs: &[(&str, Option<&Path>)]) -> Result<RunOutputs> {
+        let mut written: Vec<(String, PathBuf, Option<Stamp>)> = Vec::new();
+        let to_stdout: Vec<&str> = (outputs.iter())
+            .filter(|(_, p)| p.is_some_and(is_std))
+            .map(|(flag, _)| *flag)
+            .collect();
+        if to_stdout.len() > 1 {
+            return Err(Error::usage(format!(
+                "{} name standard output (-) together; only one output can go there",
+                to_stdout.join(" and ")
+            )));
+        }
+        for &(flag, path) in outputs {
+            let Some(path) = path.filter(|p| !is_std(p)) else {
+                continue;
+            };
+            if let Some(input) = inputs.iter().find(|i| !is_std(i) && same_file(i, path)) {
+                return Err(Error::file(
+                    path,
+                    format!(
+                        "{flag} would overwrite the input {}; write it elsewhere",
+                        input.display()
+                    ),
+                )
+                .as_usage());
+            }
+            if let Some((other, ..)) = written.iter().find(|(_, p, _)| same_file(p, path)) {
+                return Err(Error::file(
+                    path,
+                    format!("{flag} and {other} name the same file; give each its own"),
+                )
+                .as_usage());
+            }
+            written.push((flag.to_string(), path.to_path_buf(), stamp(path)));
+        }
+        Ok(RunOutputs { written })
+    }
+
+    /// `result`, after removing every output this run wrote where it is an error.
+    pub fn undo_on_error<T>(&self, result: Result<T>) -> Result<T> {
+        if result.is_err() {
+            for (_, path, before) in &self.written {
+                let now = stamp(path);
+                let regular = std::fs::metadata(path).is_ok_and(|m| m.is_file());
+                if regular && now.is_some() && now != *before {
+                    let _ = std::fs::remove_file(path);
+                }
+            }
+        }
+        result
+    }
 }
 
 /// `-` is standard input or output.
@@ -140,10 +258,12 @@ impl Trajectories {
             .map_err(|e| Error::at(path, e.line(), None, format!("not a TRAJ.json: {e}")))
     }
 
+    /// Writes the file (`-`: standard output).
     pub fn write(&self, path: &Path) -> Result<()> {
-        write_atomically(path, |w| {
-            serde_json::to_writer_pretty(&mut *w, self).map_err(std::io::Error::other)?;
-            writeln!(w)
+        write_output(path, |w| {
+            serde_json::to_writer_pretty(&mut *w, self)
+                .map_err(|e| Error::file(path, e.to_string()))?;
+            writeln!(w).map_err(|e| Error::io(path, e))
         })
     }
 }

@@ -8,16 +8,17 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::extract::track::Extraction;
 use crate::io::crd::{self, CrdPass};
-use crate::io::output::{write_atomically, Trajectories};
+use crate::io::output::{same_file, write_atomically, RunOutputs, Trajectories};
 use crate::io::table;
 use crate::jobs::job::{crd_rows, write_crd_rows, CrdRow};
+use crate::jobs::progress;
+use crate::jobs::study::Shard;
 use crate::method::Method;
 use crate::photons::Photons;
 use crate::score::classify;
@@ -41,7 +42,23 @@ pub struct PassRow {
     pub agreement_f1: Option<f64>,
     /// Largest RMS residual of a fitted segment (m).
     pub fit_rms_m: Option<f64>,
+    /// Wall time of the pass's extraction: kept apart from the summaries (`STEM.seconds`,
+    /// `times.csv`), which are the same on every machine.
+    #[serde(skip)]
     pub seconds: f64,
+}
+
+/// How `batch` runs beyond the method: reading, resuming, its share of the work.
+#[derive(Clone, Debug)]
+pub struct BatchOptions {
+    /// Count malformed CRD records as warnings.
+    pub lenient: bool,
+    /// Redo every pass of a folder made with other settings.
+    pub force: bool,
+    /// A folder for the re-flagged copy of each CRD file.
+    pub crd_out: Option<PathBuf>,
+    /// This run's share of the passes (`--shard i/N`).
+    pub shard: Shard,
 }
 
 /// What `batch` did.
@@ -53,13 +70,64 @@ pub struct BatchReport {
 }
 
 /// Runs `method` over every pass of `inputs` into `out`.
+/// The files to batch: each file as given, and under each folder (recursively, in path order)
+/// every CRD full-rate file, told by its extension in any case (`frd`, `fr2`, `crd`, `v2c`;
+/// normal-point files, `.npt`, left out).
+pub fn files_of(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(|e| Error::io(dir, e))?
+            .map(|e| e.map(|e| e.path()).map_err(|e| Error::io(dir, e)))
+            .collect::<Result<_>>()?;
+        entries.sort();
+        for p in entries {
+            let name = p.file_name().map(|n| n.to_string_lossy().to_lowercase());
+            let full_rate = name.is_some_and(|n| {
+                !n.contains(".npt")
+                    && [".frd", ".fr2", ".crd", ".v2c"]
+                        .iter()
+                        .any(|x| n.ends_with(x))
+            });
+            if p.is_dir() {
+                walk(&p, out)?;
+            } else if full_rate {
+                out.push(p);
+            }
+        }
+        Ok(())
+    }
+    let mut out = Vec::new();
+    for p in inputs {
+        if p.is_dir() {
+            let before = out.len();
+            walk(p, &mut out)?;
+            if out.len() == before {
+                return Err(Error::file(
+                    p,
+                    "a folder with no CRD full-rate file (.frd, .fr2, .crd, .v2c) in it",
+                ));
+            }
+        } else {
+            out.push(p.clone());
+        }
+    }
+    Ok(out)
+}
+
 pub fn batch(
     inputs: &[PathBuf],
     out: &Path,
     cfg: &Config,
     method: &Method,
-    lenient: bool,
+    opts: &BatchOptions,
 ) -> Result<BatchReport> {
+    let (lenient, force, crd_out) = (opts.lenient, opts.force, opts.crd_out.as_deref());
+    if crd_out.is_some() && opts.shard.count > 1 {
+        return Err(Error::usage(
+            "--crd-out needs every pass of a file: run it on the merged folder's inputs unsharded",
+        ));
+    }
+    let inputs = &files_of(inputs)?;
     let mut names = BTreeSet::new();
     for p in inputs {
         let name = file_name(p)?;
@@ -70,7 +138,22 @@ pub fn batch(
             ));
         }
     }
+    // Where each CRD file's re-flagged copy goes: never over an input.
+    let copies: Vec<Option<PathBuf>> = (inputs.iter())
+        .map(|p| match crd_out {
+            Some(dir) => file_name(p).map(|n| Some(dir.join(n))),
+            None => Ok(None),
+        })
+        .collect::<Result<_>>()?;
+    let refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    let named: Vec<(&str, Option<&Path>)> =
+        copies.iter().map(|c| ("--crd-out", c.as_deref())).collect();
+    RunOutputs::check(&refs, &named)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    if let Some(dir) = crd_out {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
+    let resume = settled(out, cfg, method, force)?;
     let sizes: Vec<u64> = inputs
         .iter()
         .map(|p| {
@@ -79,10 +162,9 @@ pub fn batch(
                 .map_err(|e| Error::io(p, e))
         })
         .collect::<Result<_>>()?;
-    let bar = ProgressBar::new(sizes.iter().sum());
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {bytes}/{total_bytes} eta {eta} {msg}")
-            .expect("a valid template"),
+    let bar = progress::bar(
+        sizes.iter().sum(),
+        "{bar:40} {bytes}/{total_bytes} eta {eta} {msg}",
     );
     let mut report = BatchReport {
         rows: Vec::new(),
@@ -90,27 +172,33 @@ pub fn batch(
         warnings: 0,
     };
     let mut done_bytes = 0;
-    for (input, size) in inputs.iter().zip(sizes) {
+    for ((input, size), copy) in inputs.iter().zip(sizes).zip(&copies) {
         let name = file_name(input)?;
         let mut k = 0;
         let mut each = |photons: Photons, pass: Option<&CrdPass>, read: u64| -> Result<()> {
             k += 1;
             bar.set_message(format!("{name} pass {k}"));
+            if !owns(opts.shard, &name, k) {
+                return Ok(());
+            }
             let stem = out.join(format!("{name}.{k:03}"));
             let summary = with_suffix(&stem, "summary.json");
-            if let Some(row) = complete(&summary) {
+            if let Some(row) = complete(&summary).filter(|_| resume) {
                 report.resumed += 1;
                 report.rows.push(row);
             } else {
                 let row = run_pass(input, &name, k, &stem, &photons, pass, cfg, method)?;
                 let json = serde_json::to_string_pretty(&row).map_err(std::io::Error::other);
+                write_atomically(&with_suffix(&stem, "seconds"), |w| {
+                    writeln!(w, "{:.3}", row.seconds)
+                })?;
                 write_atomically(&summary, |w| w.write_all(json?.as_bytes()))?;
                 report.rows.push(row);
             }
             bar.set_position(done_bytes + read);
             Ok(())
         };
-        let warnings = if crd::is_crd_path(input) {
+        let warnings = if crd::is_crd_input(input) {
             crd::for_each_pass(input, lenient, |pass, read| {
                 let photons = Photons {
                     t: pass.t.clone(),
@@ -122,14 +210,149 @@ pub fn batch(
             each(table::read_photons(input)?, None, size)?;
             0
         };
+        if let Some(copy) = copy.as_deref().filter(|_| crd::is_crd_input(input)) {
+            reflag(input, copy, &out.join(&name), k, lenient)?;
+        }
         report.warnings += warnings;
         done_bytes += size;
     }
     bar.finish_and_clear();
-    write_atomically(&out.join("summary.csv"), |w| {
-        w.write_all(summary_csv(&report.rows).as_bytes())
-    })?;
+    summarise(out)?;
     Ok(report)
+}
+
+/// Whether pass `k` of the file `name` is this shard's: by a hash of both, so that a file's
+/// passes spread over the shards and adding files moves no pass of the others.
+fn owns(shard: Shard, name: &str, k: usize) -> bool {
+    let key = format!("{name}\u{0}{k}");
+    // FNV-1a: stable across runs, builds and machines.
+    let h = key.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
+    h % shard.count as u64 == shard.index as u64
+}
+
+/// `summary.csv` of every pass in the folder, this run's and earlier runs' of other files
+/// alike, and `times.csv` of their wall times.
+fn summarise(out: &Path) -> Result<()> {
+    let all = every_pass(out)?;
+    write_atomically(&out.join("summary.csv"), |w| {
+        w.write_all(summary_csv(&all).as_bytes())
+    })?;
+    write_atomically(&out.join("times.csv"), |w| {
+        writeln!(w, "file,pass,seconds")?;
+        for r in &all {
+            let stem = out.join(format!("{}.{:03}", r.file, r.pass));
+            let t = std::fs::read_to_string(with_suffix(&stem, "seconds")).unwrap_or_default();
+            writeln!(w, "{},{},{}", r.file, r.pass, t.trim())?;
+        }
+        Ok(())
+    })
+}
+
+/// Joins the folders of a sharded batch (`--shard i/N`, one folder each) into what one
+/// unsharded run writes: every pass's files, the settings (which must agree) and the summary.
+/// Returns the passes merged.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
+    let first = dirs
+        .first()
+        .ok_or_else(|| Error::usage("merge needs a shard folder"))?;
+    let settings_of = |d: &Path| {
+        let p = d.join("settings.json");
+        std::fs::read(&p).map_err(|e| Error::io(&p, e))
+    };
+    let settings = settings_of(first)?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    for d in dirs {
+        if settings_of(d)? != settings {
+            return Err(Error::file(
+                &d.join("settings.json"),
+                "made with other settings than the first folder's; merge only the shards of one batch",
+            ));
+        }
+        if same_file(d, out) {
+            continue;
+        }
+        for e in std::fs::read_dir(d).map_err(|e| Error::io(d, e))? {
+            let path = e.map_err(|e| Error::io(d, e))?.path();
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+            let per_pass = name.as_deref().is_some_and(|n| {
+                [".labels.csv", ".traj.json", ".summary.json", ".seconds"]
+                    .iter()
+                    .any(|x| n.ends_with(x))
+            });
+            if per_pass {
+                let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+                write_atomically(&out.join(path.file_name().expect("a name")), |w| {
+                    w.write_all(&bytes)
+                })?;
+            }
+        }
+    }
+    write_atomically(&out.join("settings.json"), |w| w.write_all(&settings))?;
+    summarise(out)?;
+    Ok(every_pass(out)?.len())
+}
+
+/// The settings a folder's results were made with (`settings.json`): the tool's version, the
+/// method and the detector's configuration. A folder made with others is an error, so that a
+/// rerun never passes off earlier results as its own; `force` redoes every pass instead. True
+/// where the passes already done may be kept.
+fn settled(out: &Path, cfg: &Config, method: &Method, force: bool) -> Result<bool> {
+    let path = out.join("settings.json");
+    let now = serde_json::json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "method": method.settings(),
+        "config": format!("{cfg:?}"),
+    });
+    let before: Option<serde_json::Value> = std::fs::read_to_string(&path)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let any_done = !every_pass(out)?.is_empty();
+    let same = before.as_ref() == Some(&now);
+    if !same && any_done && !force {
+        let was = before.map_or("unrecorded settings".to_string(), |b| b.to_string());
+        return Err(Error::file(
+            out,
+            format!(
+                "holds results made with other settings ({was}; this run: {now}); write to another --out, or --force to redo every pass"
+            ),
+        )
+        .as_usage());
+    }
+    let text = serde_json::to_string_pretty(&now).map_err(std::io::Error::other);
+    write_atomically(&path, |w| w.write_all(text?.as_bytes()))?;
+    Ok(same)
+}
+
+/// Every pass summary in the folder, in file and pass order.
+fn every_pass(out: &Path) -> Result<Vec<PassRow>> {
+    let mut rows: Vec<PassRow> = std::fs::read_dir(out)
+        .map_err(|e| Error::io(out, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.to_string_lossy().ends_with(".summary.json"))
+        .filter_map(|p| complete(&p))
+        .collect();
+    rows.sort_by(|a, b| a.file.cmp(&b.file).then(a.pass.cmp(&b.pass)));
+    Ok(rows)
+}
+
+/// A copy of the CRD file `input` with each range record's filter flag set from the labels of its
+/// `passes` passes (`STEM.001.labels.csv`, ...: this run's or an earlier one's).
+fn reflag(input: &Path, copy: &Path, stem: &Path, passes: usize, lenient: bool) -> Result<()> {
+    let mut flags = Vec::new();
+    for k in 1..=passes {
+        let labels = with_suffix(
+            Path::new(&format!("{}.{k:03}", stem.display())),
+            "labels.csv",
+        );
+        let targets = table::read_targets(&labels, "target")?;
+        flags.extend(targets.iter().map(|&t| if t != 0 { 2u8 } else { 1 }));
+    }
+    let bytes = std::fs::read(input).map_err(|e| Error::io(input, e))?;
+    let text =
+        crd::rewrite_flags_as_read(input, &String::from_utf8_lossy(&bytes), &flags, lenient)?;
+    write_atomically(copy, |w| w.write_all(text.as_bytes()))
 }
 
 /// A pass's summary, if a previous run completed it (and it still parses).
@@ -221,11 +444,11 @@ fn opt<T: std::fmt::Display>(v: &Option<T>) -> String {
 /// `summary.csv`: one row per pass, in input and pass order.
 pub fn summary_csv(rows: &[PassRow]) -> String {
     let mut s = String::from(
-        "file,pass,station,target,start,photons,station_signal,found,targets,agreement_f1,fit_rms_m,seconds\n",
+        "file,pass,station,target,start,photons,station_signal,found,targets,agreement_f1,fit_rms_m\n",
     );
     for r in rows {
         s += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            "{},{},{},{},{},{},{},{},{},{},{}\n",
             r.file,
             r.pass,
             r.station,
@@ -237,7 +460,6 @@ pub fn summary_csv(rows: &[PassRow]) -> String {
             r.targets,
             opt(&r.agreement_f1.map(|v| format!("{v:.4}"))),
             opt(&r.fit_rms_m.map(|v| format!("{v:.5}"))),
-            r.seconds
         );
     }
     s

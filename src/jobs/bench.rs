@@ -12,6 +12,7 @@ use crate::config::Config;
 use crate::error::Result;
 use crate::extract::search::extract;
 use crate::gpu::Gpu;
+use crate::jobs::progress;
 use crate::method::Method;
 use crate::plot;
 use crate::score::classify;
@@ -57,6 +58,11 @@ pub fn methods(runs: usize, gpu: Option<&Gpu>, memory: u64) -> Result<Vec<Method
     };
     let cfg = Config::default();
     let mut out = Vec::new();
+    let per_scene = if gpus.is_some() { 5 } else { 3 };
+    let bar = progress::bar(
+        (3 * per_scene * runs.max(1)) as u64,
+        "bench methods {bar:40} {pos}/{len} runs, eta {eta}",
+    );
     for scene in ["table1", "headline", "leo"] {
         let sc = Scenario::preset(scene).expect("a preset");
         let sim = simulate(&sc);
@@ -91,6 +97,7 @@ pub fn methods(runs: usize, gpu: Option<&Gpu>, memory: u64) -> Result<Vec<Method
                 let clock = Instant::now();
                 let ex = method.run(&sim.photons, &cfg)?;
                 times.push(clock.elapsed().as_secs_f64() * 1e3);
+                bar.inc(1);
                 f1 = classify(&sim.truth, &ex.labels).f1;
             }
             let ms = median(times);
@@ -128,6 +135,10 @@ pub fn scaling(runs: usize) -> Result<Vec<ScalePoint>> {
         (20.0, 0.2, 8.0),
         (20.0, 0.8, 2.0),
     ];
+    let bar = progress::bar(
+        grid.len() as u64,
+        "bench scaling {bar:40} {pos}/{len} points, eta {eta}",
+    );
     for (duration, window, noise) in grid {
         let sc = Scenario {
             seed: 21,
@@ -159,6 +170,7 @@ pub fn scaling(runs: usize) -> Result<Vec<ScalePoint>> {
             times.push(clock.elapsed().as_secs_f64() * 1e3);
             pairs = ex.pairs;
         }
+        bar.inc(1);
         points.push(ScalePoint {
             duration,
             window,

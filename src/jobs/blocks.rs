@@ -13,8 +13,8 @@ use std::path::Path;
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::extract::track::{Extraction, Track};
-use crate::io::output::{is_std, write_output, Target, Trajectories};
-use crate::io::table::{self, Labelled, Rows};
+use crate::io::output::{write_output, Target, Trajectories};
+use crate::io::table::{Labelled, Rows};
 use crate::jobs::report::{Outputs, PassReport, Report};
 use crate::method::Method;
 use crate::photons::Photons;
@@ -26,19 +26,16 @@ pub const BLOCK: usize = 1 << 20;
 /// Tracks of two blocks are one target when they share at least this many context photons.
 const SHARED: usize = 3;
 
-/// Extracts `input` block by block, writing each block's labelled rows as soon as it is done.
+/// Extracts the photon table `input` (read from `data`) block by block, writing each block's
+/// labelled rows as soon as it is done.
 pub fn extract_csv(
     input: &Path,
+    data: Box<dyn Read + '_>,
     out: &Outputs,
     cfg: &Config,
     method: &Method,
     block: usize,
 ) -> Result<Report> {
-    let data: Box<dyn Read> = if is_std(input) {
-        Box::new(std::io::stdin().lock())
-    } else {
-        Box::new(table::open(input)?)
-    };
     let mut rows = Rows::new(
         input,
         BufReader::with_capacity(1 << 16, data),

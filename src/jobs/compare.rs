@@ -10,6 +10,7 @@ use crate::baselines::oc::Prediction;
 use crate::config::Config;
 use crate::error::Result;
 use crate::gpu::Gpu;
+use crate::jobs::progress;
 use crate::method::Method;
 use crate::score::classify;
 use crate::sim::scenario::Scenario;
@@ -89,6 +90,10 @@ pub fn compare(sc: &Scenario, cfg: &Config, setup: &Setup) -> Result<Comparison>
     // Per method: recall, accuracy, precision, f1, ms of every run.
     let mut runs: Vec<Vec<[f64; 5]>> = vec![Vec::new(); methods.len()];
     let mut notes = Vec::new();
+    let bar = progress::bar(
+        (setup.runs * methods.len()) as u64,
+        "compare {bar:40} {pos}/{len} runs x methods, eta {eta}",
+    );
     for run in 0..setup.runs {
         let sc = Scenario {
             seed: sc.seed + run as u64,
@@ -108,6 +113,7 @@ pub fn compare(sc: &Scenario, cfg: &Config, setup: &Setup) -> Result<Comparison>
             };
             let clock = Instant::now();
             let ex = method.run(&sim.photons, cfg)?;
+            bar.inc(1);
             let ms = clock.elapsed().as_secs_f64() * 1e3;
             let s = classify(&sim.truth, &ex.labels);
             runs[m].push([s.recall, s.accuracy, s.precision, s.f1, ms]);

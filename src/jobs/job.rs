@@ -1,19 +1,21 @@
 //! Whole-file jobs behind the CLI: read a photon CSV or a CRD file, extract each pass, write the
 //! labels, trajectories and (for CRD) the re-flagged file.
 
+use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
 use crate::config::Config;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::io::crd;
-use crate::io::output::{write_atomically, Trajectories};
+use crate::io::output::{is_std, write_atomically, write_output, RunOutputs, Trajectories};
 use crate::jobs::blocks;
-use crate::jobs::report::{Outputs, PassReport, Reading, Report};
+use crate::jobs::report::{Format, Outputs, PassReport, Reading, Report};
 use crate::method::Method;
 use crate::photons::Photons;
 
 /// Extracts every pass of `input` (`-`: a photon table on standard input) and writes `out`.
-/// Target ids run on across passes.
+/// Target ids run on across passes. An output that would overwrite the input or another output
+/// is an error before any work; after any other error no output of the run is left.
 pub fn extract_file(
     input: &Path,
     out: &Outputs,
@@ -21,11 +23,61 @@ pub fn extract_file(
     method: &Method,
     reading: Reading,
 ) -> Result<Report> {
-    if crd::is_crd_path(input) {
-        extract_crd(input, out, cfg, method, reading.lenient)
-    } else {
-        blocks::extract_csv(input, out, cfg, method, reading.block)
+    // In place, the input takes its new flags only once its original is kept.
+    let crd_out = out.crd_out.as_deref().filter(|_| out.backup.is_none());
+    let written = RunOutputs::check(
+        &[input],
+        &[
+            ("--output", Some(&out.labels)),
+            ("--trajectories", out.trajectories.as_deref()),
+            ("--crd-out", crd_out),
+            ("--in-place's backup", out.backup.as_deref()),
+        ],
+    )?;
+    if let Some(b) = out.backup.as_deref().filter(|b| b.exists()) {
+        return Err(Error::file(
+            b,
+            "the backup of an --in-place run exists already; move it away first",
+        )
+        .as_usage());
     }
+    written.undo_on_error(if is_std(input) {
+        // Standard input is told by its first bytes, which the CSV reader then reads again.
+        let mut stdin = BufReader::with_capacity(1 << 16, std::io::stdin().lock());
+        let head = stdin.fill_buf().map_err(|e| Error::io(input, e))?;
+        let format = reading.format.unwrap_or(if crd::starts_as_crd(head) {
+            Format::Crd
+        } else {
+            Format::Csv
+        });
+        match format {
+            Format::Crd => {
+                let mut bytes = Vec::new();
+                stdin
+                    .read_to_end(&mut bytes)
+                    .map_err(|e| Error::io(input, e))?;
+                let text = String::from_utf8_lossy(&bytes).into_owned();
+                extract_crd(input, &text, out, cfg, method, reading.lenient)
+            }
+            Format::Csv => {
+                blocks::extract_csv(input, Box::new(stdin), out, cfg, method, reading.block)
+            }
+        }
+    } else {
+        let crd = match reading.format {
+            Some(f) => f == Format::Crd,
+            None => crd::is_crd_input(input),
+        };
+        if crd {
+            let bytes = std::fs::read(input).map_err(|e| Error::io(input, e))?;
+            // Stray non-UTF-8 bytes (station comments) must not make the whole file unreadable.
+            let text = String::from_utf8_lossy(&bytes).into_owned();
+            extract_crd(input, &text, out, cfg, method, reading.lenient)
+        } else {
+            let file = crate::io::table::open(input)?;
+            blocks::extract_csv(input, Box::new(file), out, cfg, method, reading.block)
+        }
+    })
 }
 
 /// A CRD LABELS.csv row: epoch, range, station flag, our label, line.
@@ -48,24 +100,28 @@ pub fn crd_rows<'a>(
 }
 
 /// LABELS.csv for CRD input: `t,range,station_flag,line,target`, one row per range record.
+/// `-` writes standard output.
 pub fn write_crd_rows(path: &Path, rows: &[CrdRow]) -> Result<()> {
-    write_atomically(path, |w| {
-        writeln!(w, "t,range,station_flag,line,target")?;
+    write_output(path, |w| {
+        let io = |e| Error::io(path, e);
+        writeln!(w, "t,range,station_flag,line,target").map_err(io)?;
         for (t, r, f, l, line) in rows {
-            writeln!(w, "{t:.9},{r:.6},{f},{line},{l}")?;
+            writeln!(w, "{t:.9},{r:.6},{f},{line},{l}").map_err(io)?;
         }
         Ok(())
     })
 }
 
+/// Every pass of a CRD file's `text` (`input` names it in messages).
 fn extract_crd(
     input: &Path,
+    text: &str,
     out: &Outputs,
     cfg: &Config,
     method: &Method,
     lenient: bool,
 ) -> Result<Report> {
-    let (file, warnings) = crd::read(input, lenient)?;
+    let (file, warnings) = crd::parse(input, text, lenient)?;
     let mut passes = Vec::new();
     let mut trajectories = Trajectories {
         targets: Vec::new(),
@@ -97,13 +153,18 @@ fn extract_crd(
         trajectories.write(p)?;
     }
     if let Some(p) = &out.crd_out {
-        let text = std::fs::read_to_string(input).map_err(|e| crate::error::Error::io(input, e))?;
         let flags: Vec<u8> = rows
             .iter()
             .map(|row| if row.3 != 0 { 2 } else { 1 })
             .collect();
-        let text = crd::rewrite_flags(input, &text, &flags)?;
-        write_atomically(p, |w| w.write_all(text.as_bytes()))?;
+        let text = crd::rewrite_flags_as_read(input, text, &flags, lenient)?;
+        if let Some(b) = &out.backup {
+            let original = std::fs::read(input).map_err(|e| Error::io(input, e))?;
+            write_atomically(b, |w| w.write_all(&original))?;
+        }
+        write_output(p, |w| {
+            w.write_all(text.as_bytes()).map_err(|e| Error::io(p, e))
+        })?;
     }
     Ok(Report { passes, warnings })
 }

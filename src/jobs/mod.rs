@@ -7,6 +7,7 @@ pub mod bench;
 pub mod blocks;
 pub mod compare;
 pub mod job;
+pub mod progress;
 pub mod report;
 pub mod shared;
 pub mod study;

@@ -11,6 +11,8 @@ pub struct Outputs {
     pub labels: PathBuf,
     pub trajectories: Option<PathBuf>,
     pub crd_out: Option<PathBuf>,
+    /// `--in-place`: `crd_out` is the CRD input itself, whose original is first kept here.
+    pub backup: Option<PathBuf>,
 }
 
 /// What one pass (a CRD pass, or a block of a photon table) gave.
@@ -30,9 +32,20 @@ pub struct Report {
     pub warnings: usize,
 }
 
+/// An input's format: `None` in a [`Reading`] tells it by content.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// A photon table with `t` and `range` columns.
+    Csv,
+    /// An ILRS CRD full-rate file.
+    Crd,
+}
+
 /// How an input is read.
 #[derive(Clone, Copy, Debug)]
 pub struct Reading {
+    /// The input's format, or `None` to tell it by content (a first record `H1` is CRD).
+    pub format: Option<Format>,
     /// CRD: count malformed records as warnings instead of failing.
     pub lenient: bool,
     /// Photon tables: photons per block (see `jobs::blocks`).

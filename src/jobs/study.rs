@@ -17,7 +17,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Deserialize;
 
-use crate::config::Config;
+use crate::config::{Config, MAX_DEGREE};
 use crate::error::{Error, Result};
 use crate::extract::search::extract;
 use crate::io::output::write_atomically;
@@ -74,14 +74,28 @@ pub const BUILTIN: [(&str, &str); 2] = [
 /// More points than this is a mistake in a spec (and would take long just to check).
 const MAX_POINTS: usize = 100_000;
 
+/// More runs a point than this is a mistake in a spec: a million runs of even the smallest scene
+/// take days on one machine.
+const MAX_RUNS: usize = 1_000_000;
+
 impl Spec {
     pub fn parse(path: &Path, text: &str) -> Result<Spec> {
         let spec: Spec = toml::from_str(text)
             .map_err(|e| Error::file(path, format!("not a study spec: {}", e.message().trim())))?;
-        if spec.runs == 0 || spec.sweep.iter().any(|s| s.values.is_empty()) {
+        if spec.runs == 0 || spec.sweep.is_empty() || spec.sweep.iter().any(|s| s.values.is_empty())
+        {
             return Err(Error::file(
                 path,
-                "runs and every sweep's values must be non-empty",
+                "a study needs runs >= 1 and at least one [[sweep]], each with values",
+            ));
+        }
+        if spec.runs > MAX_RUNS {
+            return Err(Error::file(
+                path,
+                format!(
+                    "runs = {} is more than {MAX_RUNS} a point; split the study",
+                    spec.runs
+                ),
             ));
         }
         let points = spec.sweep.iter().try_fold(1usize, |n, s| {
@@ -145,7 +159,9 @@ impl Spec {
                     cfg.false_alarm = number().ok_or("false_alarm must be a number")?
                 }
                 "max_degree" => {
-                    cfg.max_degree = v.as_integer().ok_or("max_degree must be an integer")? as usize
+                    let d = v.as_integer().ok_or("max_degree must be an integer")?;
+                    cfg.max_degree = usize::try_from(d)
+                        .map_err(|_| format!("max_degree must be 1 to {MAX_DEGREE}, not {d}"))?
                 }
                 name => {
                     table.insert(name.to_string(), v.clone());
@@ -156,6 +172,7 @@ impl Spec {
             .try_into()
             .map_err(|e: toml::de::Error| e.message().trim().to_string())?;
         sc.validate()?;
+        cfg.validate().map_err(|e| e.to_string())?;
         Ok((sc, cfg))
     }
 

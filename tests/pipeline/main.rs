@@ -17,7 +17,7 @@ use vbspc::sim::simulate;
 use vbspc::vote::cpu::CpuVote;
 use vbspc::vote::gpu::GpuVote;
 use vbspc::vote::reference::anchor_histograms;
-use vbspc::vote::spec::{VoteBackend, VoteInput, VoteParams};
+use vbspc::vote::spec::{VoteBackend, VoteInput, VoteParams, MAX_BINS, MAX_CURV};
 
 mod baselines;
 mod cli;
@@ -25,6 +25,7 @@ mod cli;
 mod layout;
 
 mod properties;
+mod safety;
 mod scenes;
 mod study;
 mod twins;
@@ -41,17 +42,13 @@ fn scratch(name: &str) -> PathBuf {
 
 /// The GPU backend, or `None` off CI when this machine has no adapter. In CI (CI=true) a
 /// missing adapter fails the test: the GPU path must never be skipped silently there.
-fn gpu() -> Option<GpuVote> {
-    match GpuVote::new(None) {
-        Ok(g) => Some(g),
-        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
-            panic!("CI=true but no GPU adapter: {e}")
-        }
-        Err(e) => {
-            eprintln!("skipping the GPU comparison: {e}");
-            None
-        }
-    }
+/// The GPU backend; a GPU test that runs without an adapter fails, saying why. The GPU tests are
+/// `#[ignore]`d: `scripts/test` (and so CI) includes them wherever a Vulkan driver is present,
+/// lavapipe too, so without one they are counted as ignored, never as passed.
+fn gpu() -> GpuVote {
+    GpuVote::new(None).unwrap_or_else(|e| {
+        panic!("this test needs a GPU adapter (for a software one, Mesa's lavapipe: mesa-vulkan-drivers): {e}")
+    })
 }
 
 fn f1_of(preset: &str, seed: Option<u64>, backend: &dyn VoteBackend) -> (f64, usize) {

@@ -34,8 +34,9 @@ proptest! {
     }
 
     #[test]
+    #[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
     fn gpu_votes_equal_cpu_votes_on_random_photon_sets(seed in any::<u64>(), n in 2usize..600) {
-        let Some(gpu) = gpu() else { return Ok(()) };
+        let gpu = gpu();
         let (params, input) = random_input(seed, n);
         prop_assert_eq!(gpu.vote(&params, &input).unwrap(), CpuVote.vote(&params, &input).unwrap());
     }

@@ -73,18 +73,6 @@ fn a_sharded_study_merges_to_the_unsharded_bytes_and_resumes() {
         colours.dedup();
         assert!(colours.len() > 50, "{name}: {} colours", colours.len());
     }
-    // On a GPU the runs of a point share dispatches; the votes, so the files, are the same.
-    if gpu().is_some() {
-        let on_gpu = d.join("gpu");
-        study_with(&on_gpu, &["--backend", "gpu"]);
-        for name in ["runs.csv", "summary.csv", "summary.png"] {
-            assert_eq!(
-                read(&whole, name),
-                read(&on_gpu, name),
-                "{name} differs on the GPU"
-            );
-        }
-    }
     let runs = String::from_utf8(read(&whole, "runs.csv")).unwrap();
     assert_eq!(runs.lines().count(), 1 + 4 * 3);
     assert!(runs.starts_with("point,window,ps,run,seed,photons,recall,precision,accuracy,f1\n"));
@@ -109,4 +97,37 @@ fn a_sharded_study_merges_to_the_unsharded_bytes_and_resumes() {
         .output()
         .unwrap();
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("another study"));
+}
+
+/// On a GPU the runs of a point share dispatches; the votes, so the files, are the same.
+#[test]
+#[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
+fn a_study_on_the_gpu_writes_the_cpu_study_bytes() {
+    gpu();
+    let d = scratch("study-gpu");
+    let spec = write(
+        &d,
+        "spec.toml",
+        "seed = 3\nruns = 3\n[scene]\nduration = 6.0\n[[sweep]]\nparameter = \"window\"\nvalues = [0.2, 0.8]\n",
+    );
+    let run = |name: &str, backend: &str| {
+        let out = d.join(name);
+        let o = bin()
+            .args([
+                "study",
+                spec.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .args(["--backend", backend])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let (cpu, on_gpu) = (run("cpu", "cpu"), run("gpu", "gpu"));
+    for name in ["runs.csv", "summary.csv", "summary.png"] {
+        let read = |dir: &Path| std::fs::read(dir.join(name)).unwrap();
+        assert_eq!(read(&cpu), read(&on_gpu), "{name} differs on the GPU");
+    }
 }

@@ -3,8 +3,9 @@
 use super::*;
 
 #[test]
+#[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
 fn gpu_votes_equal_cpu_votes_bit_for_bit() {
-    let Some(gpu) = gpu() else { return };
+    let gpu = gpu();
     for seed in 0..6 {
         let (p, input) = random_input(seed, 600 + 300 * seed as usize);
         // No floor, and one that hides at least half the anchors' scores.
@@ -36,8 +37,9 @@ fn gpu_votes_equal_cpu_votes_bit_for_bit() {
 }
 
 #[test]
+#[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
 fn gpu_labels_equal_cpu_labels() {
-    let Some(gpu) = gpu() else { return };
+    let gpu = gpu();
     // Every scenario class of the CPU tests, and a night's first 10 s (a tracking gate at GEO
     // range, 1 kHz).
     for preset in [
@@ -54,11 +56,12 @@ fn gpu_labels_equal_cpu_labels() {
 }
 
 #[test]
+#[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
 fn auto_votes_on_the_cpu_where_the_adapter_found_renders_in_software() {
     // lavapipe (CI's adapter) runs the votes on the CPU's own cores, far slower than the CPU
     // backend: `--backend auto` passes over a software adapter that nobody named, and says so;
     // named, it is taken. The labels are the same either way.
-    let Some(gpu) = gpu() else { return };
+    let gpu = gpu();
     let info = gpu.gpu().adapter().clone();
     let d = scratch("auto-software");
     let input = d.join("in.csv");
@@ -102,8 +105,9 @@ fn auto_votes_on_the_cpu_where_the_adapter_found_renders_in_software() {
 }
 
 #[test]
+#[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
 fn gpu_hough_accumulator_equals_cpu_accumulator() {
-    let Some(gpu) = gpu() else { return };
+    let gpu = gpu();
     let hough = GpuHough::on(gpu.gpu().clone()).unwrap();
     for seed in 0..3 {
         let mut next = lcg(100 + seed);
@@ -133,12 +137,11 @@ fn gpu_hough_accumulator_equals_cpu_accumulator() {
 }
 
 #[test]
+#[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
 fn opening_the_gpu_on_a_headless_machine_prints_no_wayland_error() {
     // Without XDG_RUNTIME_DIR, lavapipe's Wayland probe prints "error: XDG_RUNTIME_DIR is
     // invalid or not set" twice on every command that opens the GPU, the README's demo too.
-    if gpu().is_none() {
-        return;
-    }
+    gpu();
     let out = bin()
         .arg("devices")
         .env_remove("XDG_RUNTIME_DIR")
@@ -149,4 +152,30 @@ fn opening_the_gpu_on_a_headless_machine_prints_no_wayland_error() {
         out.status.success() && !err.contains("XDG_RUNTIME_DIR"),
         "{err}"
     );
+}
+
+#[test]
+#[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
+fn gpu_votes_equal_cpu_votes_in_many_chunks_at_the_largest_histogram_and_curvature() {
+    // A binding limit far under the input's size puts its anchors in many dispatches (each at
+    // least 1024 photons wide); the histograms at MAX_BINS and every curvature offset up to
+    // MAX_CURV are the kernel's largest loops.
+    let mut device = gpu().gpu().clone();
+    device.max_binding = 0;
+    let chunked = GpuVote::on(device).unwrap();
+    for (seed, n) in [(11, 5000), (12, 9000)] {
+        let (p, input) = random_input(seed, n);
+        for (n_bins, max_curv) in [(MAX_BINS, MAX_CURV), (MAX_BINS, 0), (p.n_bins, MAX_CURV)] {
+            let p = VoteParams {
+                n_bins,
+                max_curv,
+                ..p
+            };
+            assert_eq!(
+                chunked.vote(&p, &input).unwrap(),
+                CpuVote.vote(&p, &input).unwrap(),
+                "votes differ, seed {seed}, n_bins {n_bins}, max_curv {max_curv}"
+            );
+        }
+    }
 }

@@ -2,7 +2,7 @@
 
 use rayon::prelude::*;
 
-use crate::baselines::hough::spec::{HoughBackend, HoughParams};
+use crate::baselines::hough::spec::{zeroed, HoughBackend, HoughParams};
 use crate::error::Result;
 
 /// The reference: curvature slabs in parallel, each owned by one thread (no atomics needed).
@@ -15,7 +15,7 @@ impl HoughBackend for CpuHough {
 
     fn accumulate(&self, p: &HoughParams, u: &[i32], y: &[i32]) -> Result<Vec<u32>> {
         let slab = p.n_b as usize * p.n_c as usize;
-        let mut acc = vec![0u32; p.cells()];
+        let mut acc = zeroed(p)?;
         acc.par_chunks_mut(slab).enumerate().for_each(|(i, s)| {
             for (&u, &y) in u.iter().zip(y) {
                 for j in 0..p.n_b {

@@ -1,6 +1,6 @@
 //! The GPU accumulator (`shaders/hough.wgsl`), the twin of `cpu`.
 
-use crate::baselines::hough::spec::{HoughBackend, HoughParams};
+use crate::baselines::hough::spec::{zeroed, HoughBackend, HoughParams};
 use crate::error::{Error, Result};
 use crate::gpu::Gpu;
 
@@ -37,7 +37,7 @@ impl HoughBackend for GpuHough {
             )));
         }
         const CHUNK: usize = 65535 * 64;
-        let mut acc = vec![0u32; p.cells()];
+        let mut acc = zeroed(p)?;
         for (u, y) in u.chunks(CHUNK).zip(y.chunks(CHUNK)) {
             let mut q = *p;
             q.n_photons = u.len() as u32;

@@ -3,7 +3,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::vote::spec::floor_div;
 
 /// Accumulator parameters, shared verbatim with the shader as a uniform.
@@ -44,4 +44,18 @@ pub trait HoughBackend: Sync {
     fn name(&self) -> String;
     /// The accumulator, `(i * n_b + j) * n_c + k`, of the photons `(u, y)`.
     fn accumulate(&self, p: &HoughParams, u: &[i32], y: &[i32]) -> Result<Vec<u32>>;
+}
+
+/// An accumulator of zeros, its allocation failing as an error (the grid's size follows the
+/// user's `--hough-memory`), not as an abort.
+pub fn zeroed(p: &HoughParams) -> Result<Vec<u32>> {
+    let mut acc = Vec::new();
+    acc.try_reserve_exact(p.cells()).map_err(|_| {
+        Error::new(format!(
+            "no memory for a Hough accumulator of {} MiB; lower --hough-memory",
+            (p.cells() as u64 * 4) >> 20
+        ))
+    })?;
+    acc.resize(p.cells(), 0);
+    Ok(acc)
 }

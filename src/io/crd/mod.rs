@@ -80,6 +80,35 @@ pub fn write_footer(w: &mut dyn std::io::Write) -> std::io::Result<()> {
     writeln!(w, "H9")
 }
 
+/// Whether text (a file's first bytes) begins as CRD does: its first record is an `H1`.
+pub fn starts_as_crd(head: &[u8]) -> bool {
+    let text = String::from_utf8_lossy(head);
+    let first = text
+        .trim_start_matches('\u{feff}')
+        .split_ascii_whitespace()
+        .next();
+    first.is_some_and(|id| id.eq_ignore_ascii_case("h1"))
+}
+
+/// Whether an input is CRD: by its content where it can be read (its first record is an `H1`,
+/// whatever the file is named: `.npt`, `.v2C`, `.txt`), else by its extension.
+pub fn is_crd_input(path: &Path) -> bool {
+    use std::io::Read;
+    let mut head = [0u8; 4096];
+    let Ok(n) = std::fs::File::open(path).and_then(|mut f| f.read(&mut head)) else {
+        return is_crd_path(path);
+    };
+    let text = String::from_utf8_lossy(&head[..n]);
+    let first = text
+        .trim_start_matches('\u{feff}')
+        .split_ascii_whitespace()
+        .next();
+    match first {
+        Some(id) => id.eq_ignore_ascii_case("h1"),
+        None => is_crd_path(path),
+    }
+}
+
 /// True when the path's extension is frd, fr2 or crd (any case).
 pub fn is_crd_path(path: &Path) -> bool {
     path.extension().and_then(|e| e.to_str()).is_some_and(|e| {
@@ -105,9 +134,20 @@ pub fn parse(path: &Path, text: &str, lenient: bool) -> Result<(CrdFile, usize)>
 /// every other byte unchanged (keep the field's width: the flag is one digit). Errors if flags.len() differs from
 /// the number of range records.
 pub fn rewrite_flags(path: &Path, text: &str, flags: &[u8]) -> Result<String> {
-    // Strict: a lenient read drops malformed records, which would shift every later flag.
+    rewrite_flags_as_read(path, text, flags, false)
+}
+
+/// [`rewrite_flags`] for flags of a read that was `lenient`: the records it skipped as malformed
+/// keep their bytes, and `flags` go to the records it kept, in order.
+pub fn rewrite_flags_as_read(
+    path: &Path,
+    text: &str,
+    flags: &[u8],
+    lenient: bool,
+) -> Result<String> {
+    // The same scan as the read: a malformed record it dropped has no flag here either.
     let mut spans = Vec::new();
-    scan(path, text, false, Some(&mut spans))?;
+    scan(path, text, lenient, Some(&mut spans))?;
     if flags.len() != spans.len() {
         let msg = format!(
             "{} flags given for {} range records",
@@ -151,6 +191,7 @@ enum Rec {
     H4,
     End, // H8 / H9
     Range,
+    NormalPoint,
     Other,
     Comment,
 }
@@ -165,11 +206,12 @@ fn record_kind(id: &str) -> Option<Rec> {
         (b'h', b'8' | b'9') => Rec::End,
         (b'h', b'5'..=b'7') | (b'c', b'0'..=b'7') => Rec::Other,
         (b'1', b'0') => Rec::Range,
-        (b'1', b'1' | b'2') | (b'2', b'0' | b'1') | (b'3', b'0') | (b'4', b'0'..=b'2') => {
-            Rec::Other
-        }
+        (b'1', b'1') => Rec::NormalPoint,
+        (b'1', b'2') | (b'2', b'0' | b'1') | (b'3', b'0') | (b'4', b'0'..=b'2') => Rec::Other,
         (b'5', b'0') | (b'6', b'0') => Rec::Other,
-        (b'0', b'0') => Rec::Comment,
+        // Comments, and the user-defined records 90-99, which the specification asks readers to
+        // pass over.
+        (b'0', b'0') | (b'9', b'0'..=b'9') => Rec::Comment,
         _ => return None,
     })
 }
@@ -207,6 +249,9 @@ struct Scanner<'p> {
     prev_sod: Option<f64>,
     day_offset: f64,
     records: usize,
+    /// Range records (10) and normal points (11) seen, to name a file of normal points alone.
+    ranges: usize,
+    normal_points: usize,
 }
 
 impl Scanner<'_> {
@@ -272,6 +317,14 @@ impl Scanner<'_> {
         let name = |i: usize| toks.get(i).map_or("?", |t| t.1).to_string();
         match kind {
             Rec::H1 => {
+                let format = name(1);
+                if format.eq_ignore_ascii_case("cpf") {
+                    return Err(self.err(
+                        line,
+                        "format",
+                        "this is a CPF prediction file (H1 CPF), not CRD ranging data",
+                    ));
+                }
                 let (_, tok) = self.token(toks, 2, line, "version")?;
                 let v = tok.parse::<f64>().ok().filter(|v| (0.0..256.0).contains(v));
                 let Some(v) = v else {
@@ -311,6 +364,7 @@ impl Scanner<'_> {
             }
             Rec::End => self.open = false,
             Rec::Range => {
+                self.ranges += 1;
                 let sod = self.number(toks, 1, line, "seconds_of_day")?;
                 if sod < 0.0 {
                     return Err(self.err(
@@ -357,6 +411,7 @@ impl Scanner<'_> {
                     });
                 }
             }
+            Rec::NormalPoint => self.normal_points += 1,
             Rec::Other | Rec::Comment => {}
         }
         Ok(())
@@ -376,6 +431,8 @@ impl<'p> Scanner<'p> {
             prev_sod: None,
             day_offset: 0.0,
             records: 0,
+            ranges: 0,
+            normal_points: 0,
         }
     }
 
@@ -401,6 +458,12 @@ impl<'p> Scanner<'p> {
     fn finish(&mut self) -> Result<u8> {
         if self.records == 0 {
             return Err(Error::file(self.path, "no CRD records (not a CRD file?)"));
+        }
+        if self.ranges == 0 && self.normal_points > 0 {
+            return Err(Error::file(
+                self.path,
+                "holds normal points (record 11) but no full-rate range records (10); extraction needs the full-rate file",
+            ));
         }
         self.done.extend(self.current.take());
         Ok(self.version.unwrap_or(0))
