@@ -38,6 +38,8 @@ fn conclude(
 /// The pass, or `None` when it has too few photons for any track (everything is noise). A
 /// non-finite value is an error whatever the size.
 fn prepare(photons: &Photons, cfg: &Config) -> Result<Option<Pass>> {
+    // Every method's entry: a configuration from any path is checked before any work.
+    cfg.validate()?;
     for i in 0..photons.len() {
         if !photons.t[i].is_finite() || !photons.range[i].is_finite() {
             return Err(Error::new(format!(

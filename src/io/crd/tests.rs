@@ -260,3 +260,49 @@ fn real_lageos1_file() {
     // LAGEOS sits at about 6000 km slant range.
     assert!(ps.range.iter().all(|&r| (5.0e6..8.0e6).contains(&r)));
 }
+
+/// Every record type of CRD v2.01 in one file: headers h1-h5, h8, h9; configuration c0-c7; data
+/// 10, 11, 12, 20, 21, 30, 40, 41, 42, 50, 60; comments 00 and user-defined 91-93. Only the range
+/// records are kept; every other type is read past.
+#[test]
+fn every_record_type_of_the_v2_01_specification_is_read() {
+    let text = "\
+00 every record type, written for this test
+h1 CRD 2 2024 6 1 12
+h2 TEST 7000 10 1 4 ILRS
+h3 target 9999901 9999 99999 0 1 1
+h4 0 2024 6 1 11 0 0 2024 6 1 11 10 0 0 0 0 0 0 0 2 0
+h5 1 24 060111 prov 1
+c0 0 532.000 std ml mcp mt clk sw met cal
+c1 0 ml Nd-Yag 1064.00 10.00 100.00 50.0 na 1
+c2 0 mcp spad 532.000 20.0 3.0 1.0 unknown na 0.00 na 0.0 none 5 10 1
+c3 0 mt event event ET na 0.0
+c4 0 clk 0.000 0.00 0.0 0.00 0.0 0 0 0
+c5 0 sw tracker 1.0 reduce 1.0
+c6 0 met gauge p1 1 gauge t1 1 gauge h1 1
+c7 0 cal target na na 0 80 crdcal 1.0
+91 a station's record 1 2 3
+20 39600.000 1000.00 290.00 50 0
+21 39600.000 2.0 90 none 20 na 3 10 290.0
+40 39600.000 0 std 10 10 na 100.0 0.0 20.0 0.1 0.1 20.0 3 3 0 3 na
+41 39600.000 0 std 10 10 na 100.0 0.0 20.0 0.1 0.1 20.0 3 3 0 1 na
+42 39600.100 -0.000000000780 std cal 18.0 3 3 2 0 0 4 na na
+30 39600.500 120.0 45.0 0 1 1 na na
+12 39600.500 std 0.0 0.0 0.00 0.0 0.0
+10 39600.500000 0.006671281903 std 2 2 0 0 na na
+10 39601.500000 0.006671300000 std 2 1 0 0 na na
+92 39601.500 0.0 0.0
+11 39601.000000 0.006671290000 std 2 5 2 30.0 na na na 0.0 0 0.0
+93 39601.500 std 0.0 1.0
+50 std 30.0 na na na 0
+60 na na na 0 0
+h8
+h9
+";
+    let (file, warnings) = parse(p(), text, false).unwrap();
+    assert_eq!(warnings, 0);
+    assert_eq!(file.version, 2);
+    assert_eq!(file.passes.len(), 1);
+    assert_eq!(file.passes[0].flag, vec![2, 1]);
+    assert_eq!(file.passes[0].t, vec![39600.5, 39601.5]);
+}
