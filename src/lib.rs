@@ -11,6 +11,7 @@
 
 pub mod backend;
 pub mod baselines;
+pub mod checksum;
 pub mod config;
 pub mod error;
 pub mod extract;

@@ -4,6 +4,7 @@
 use crate::baselines::hough::extract_hough;
 use crate::baselines::hough::spec::HoughBackend;
 use crate::baselines::oc::{extract_oc, Prediction};
+use crate::checksum::fnv1a;
 use crate::config::Config;
 use crate::error::Result;
 use crate::extract::search::extract;
@@ -38,11 +39,7 @@ impl Method<'_> {
         match self {
             Method::Vbspc(_) => "vbspc".into(),
             Method::Oc(p) => {
-                // FNV-1a over the prediction's values as printed: stable across runs and builds.
-                let text = format!("{p:?}");
-                let sum = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-                    (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-                });
+                let sum = fnv1a(format!("{p:?}").as_bytes());
                 format!("oc, prediction {sum:016x}")
             }
             Method::Hough { memory, .. } => format!("hough, memory {memory} B"),

@@ -10,6 +10,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::checksum::fnv1a;
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::extract::track::Extraction;
@@ -224,12 +225,7 @@ pub fn batch(
 /// Whether pass `k` of the file `name` is this shard's: by a hash of both, so that a file's
 /// passes spread over the shards and adding files moves no pass of the others.
 fn owns(shard: Shard, name: &str, k: usize) -> bool {
-    let key = format!("{name}\u{0}{k}");
-    // FNV-1a: stable across runs, builds and machines.
-    let h = key.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    });
-    h % shard.count as u64 == shard.index as u64
+    fnv1a(format!("{name}\u{0}{k}").as_bytes()) % shard.count as u64 == shard.index as u64
 }
 
 /// `summary.csv` of every pass in the folder, this run's and earlier runs' of other files

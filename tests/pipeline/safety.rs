@@ -477,19 +477,17 @@ fn crd_flags_are_rewritten_in_place_with_a_backup_or_into_a_folder_and_crd_reads
     let d = scratch("crd-rewrite");
     let input = crd_copy(&d, "s.frd");
     let original = std::fs::read(&input).unwrap();
-    let (code, _, err) = run_in(
-        &d,
-        &[
-            "-q",
-            "extract",
-            "s.frd",
-            "-o",
-            "l.csv",
-            "--in-place",
-            "--backend",
-            "cpu",
-        ],
-    );
+    let in_place = [
+        "-q",
+        "extract",
+        "s.frd",
+        "-o",
+        "l.csv",
+        "--in-place",
+        "--backend",
+        "cpu",
+    ];
+    let (code, _, err) = run_in(&d, &in_place);
     assert_eq!(code, Some(0), "{err}");
     assert_eq!(
         std::fs::read(d.join("s.frd.bak")).unwrap(),
@@ -499,19 +497,7 @@ fn crd_flags_are_rewritten_in_place_with_a_backup_or_into_a_folder_and_crd_reads
     let rewritten = std::fs::read(&input).unwrap();
     assert_eq!(rewritten.len(), original.len());
     // A second run would overwrite the backup: refused, nothing touched.
-    let (code, _, err) = run_in(
-        &d,
-        &[
-            "-q",
-            "extract",
-            "s.frd",
-            "-o",
-            "l.csv",
-            "--in-place",
-            "--backend",
-            "cpu",
-        ],
-    );
+    let (code, _, err) = run_in(&d, &in_place);
     assert_eq!(code, Some(2), "{err}");
     assert_eq!(std::fs::read(&input).unwrap(), rewritten);
     // CRD on standard input, told by content; `--format csv` forces the other reader.
