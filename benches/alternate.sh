@@ -9,6 +9,7 @@
 #        cargo build --release
 #        benches/alternate.sh /tmp/old/target/release/vbspc target/release/vbspc 25
 set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
 a=$1 b=$2 rounds=${3:-15} input=${4:-}
 shift $(($# < 4 ? $# : 4))
 flags=("$@")
@@ -16,20 +17,7 @@ flags=("$@")
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 if [ -z "$input" ]; then
-  cat >"$tmp/issue.toml" <<'TOML'
-seed = 11
-rep_rate = 1000.0
-duration = 60.0
-t_start = 0.0
-ps = 0.01
-snr_db = -20.0
-gate = 30.0
-gate_mode = "tracking"
-time_bias = 0.002
-jitter = 0.01
-targets = [[36000000.0, 3.0, 0.0002]]
-TOML
-  "$a" simulate --scenario "$tmp/issue.toml" -o "$tmp/issue.csv" >/dev/null 2>&1
+  "$a" simulate --scenario "$here/issue-scene.toml" -o "$tmp/issue.csv" >/dev/null 2>&1
   input=$tmp/issue.csv
 fi
 for r in $(seq "$rounds"); do

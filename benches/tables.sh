@@ -14,6 +14,7 @@
 # The criterion benches (cargo) and benches/gpu.sh (a real GPU) are not run here.
 # Needs bash, /usr/bin/time (GNU time), awk and python3 (standard library only).
 set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
 
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin=${1:-${BIN:-}}
@@ -36,23 +37,10 @@ log() { echo "tables.sh: $*" >&2; }
 
 # The scenes of the stage table: NAME and how it is simulated.
 scenes=(table1 headline issue night60 noise m30db)
-cat >"$tmp/issue.toml" <<'TOML'
-seed = 11
-rep_rate = 1000.0
-duration = 60.0
-t_start = 0.0
-ps = 0.01
-snr_db = -20.0
-gate = 30.0
-gate_mode = "tracking"
-time_bias = 0.002
-jitter = 0.01
-targets = [[36000000.0, 3.0, 0.0002]]
-TOML
 log "simulating the scenes"
 for s in "${scenes[@]}"; do
   case $s in
-    issue) args=(--scenario "$tmp/issue.toml") ;;
+    issue) args=(--scenario "$here/issue-scene.toml") ;;
     night60) args=(--preset night --duration 60) ;;
     *) args=(--preset "$s") ;;
   esac

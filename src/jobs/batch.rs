@@ -182,7 +182,7 @@ pub fn batch(
             if !owns(opts.shard, &name, k) {
                 return Ok(());
             }
-            let stem = out.join(format!("{name}.{k:03}"));
+            let stem = pass_stem(out, &name, k);
             let summary = with_suffix(&stem, "summary.json");
             if let Some(row) = complete(&summary).filter(|_| resume) {
                 report.resumed += 1;
@@ -212,7 +212,7 @@ pub fn batch(
             0
         };
         if let Some(copy) = copy.as_deref().filter(|_| crd::is_crd_input(input)) {
-            reflag(input, copy, &out.join(&name), k, lenient)?;
+            reflag(input, copy, out, &name, k, lenient)?;
         }
         report.warnings += warnings;
         done_bytes += size;
@@ -229,8 +229,8 @@ fn owns(shard: Shard, name: &str, k: usize) -> bool {
 }
 
 /// `summary.csv` of every pass in the folder, this run's and earlier runs' of other files
-/// alike, and `times.csv` of their wall times.
-fn summarise(out: &Path) -> Result<()> {
+/// alike, and `times.csv` of their wall times; the passes' count.
+fn summarise(out: &Path) -> Result<usize> {
     let all = every_pass(out)?;
     write_atomically(&out.join("summary.csv"), |w| {
         w.write_all(summary_csv(&all).as_bytes())
@@ -238,12 +238,13 @@ fn summarise(out: &Path) -> Result<()> {
     write_atomically(&out.join("times.csv"), |w| {
         writeln!(w, "file,pass,seconds")?;
         for r in &all {
-            let stem = out.join(format!("{}.{:03}", r.file, r.pass));
+            let stem = pass_stem(out, &r.file, r.pass);
             let t = std::fs::read_to_string(with_suffix(&stem, "seconds")).unwrap_or_default();
             writeln!(w, "{},{},{}", r.file, r.pass, t.trim())?;
         }
         Ok(())
-    })
+    })?;
+    Ok(all.len())
 }
 
 /// Joins the folders of a sharded batch (`--shard i/N`, one folder each) into what one
@@ -286,8 +287,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
         }
     }
     write_atomically(&out.join("settings.json"), |w| w.write_all(&settings))?;
-    summarise(out)?;
-    Ok(every_pass(out)?.len())
+    summarise(out)
 }
 
 /// The settings a folder's results were made with (`settings.json`): the tool's version, the
@@ -334,14 +334,18 @@ fn every_pass(out: &Path) -> Result<Vec<PassRow>> {
 }
 
 /// A copy of the CRD file `input` with each range record's filter flag set from the labels of its
-/// `passes` passes (`STEM.001.labels.csv`, ...: this run's or an earlier one's).
-fn reflag(input: &Path, copy: &Path, stem: &Path, passes: usize, lenient: bool) -> Result<()> {
+/// `passes` passes in `out` (`NAME.001.labels.csv`, ...: this run's or an earlier one's).
+fn reflag(
+    input: &Path,
+    copy: &Path,
+    out: &Path,
+    name: &str,
+    passes: usize,
+    lenient: bool,
+) -> Result<()> {
     let mut flags = Vec::new();
     for k in 1..=passes {
-        let labels = with_suffix(
-            Path::new(&format!("{}.{k:03}", stem.display())),
-            "labels.csv",
-        );
+        let labels = with_suffix(&pass_stem(out, name, k), "labels.csv");
         let targets = table::read_targets(&labels, "target")?;
         flags.extend(targets.iter().map(|&t| if t != 0 { 2u8 } else { 1 }));
     }
@@ -424,6 +428,11 @@ fn file_name(p: &Path) -> Result<String> {
     p.file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .ok_or_else(|| Error::file(p, "not a file name"))
+}
+
+/// Where pass `k` of the file `name` keeps its files in `out`: `OUT/NAME.00K`, then a suffix.
+fn pass_stem(out: &Path, name: &str, k: usize) -> PathBuf {
+    out.join(format!("{name}.{k:03}"))
 }
 
 fn with_suffix(stem: &Path, suffix: &str) -> PathBuf {

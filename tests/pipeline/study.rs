@@ -2,6 +2,22 @@
 
 use super::*;
 
+/// `vbspc study SPEC --out OUT EXTRA...`, which must succeed; its stderr.
+fn study_ok(spec: &Path, out: &Path, extra: &[&str]) -> String {
+    let o = bin()
+        .args([
+            "study",
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
 #[test]
 fn a_sharded_study_merges_to_the_unsharded_bytes_and_resumes() {
     let d = scratch("study");
@@ -10,21 +26,7 @@ fn a_sharded_study_merges_to_the_unsharded_bytes_and_resumes() {
         "spec.toml",
         "seed = 3\nruns = 3\n[scene]\nduration = 6.0\n[[sweep]]\nparameter = \"window\"\nvalues = [0.2, 0.8]\n[[sweep]]\nparameter = \"ps\"\nvalues = [0.1, 0.2]\n",
     );
-    let study_with = |out: &Path, extra: &[&str]| {
-        let o = bin()
-            .args([
-                "study",
-                spec.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        String::from_utf8_lossy(&o.stderr).into_owned()
-    };
-    let study = |out: &Path, shard: &str| study_with(out, &["--shard", shard]);
+    let study = |out: &Path, shard: &str| study_ok(&spec, out, &["--shard", shard]);
     let whole = d.join("whole");
     study(&whole, "0/1");
     let shards: Vec<PathBuf> = (0..3).map(|i| d.join(format!("shard{i}"))).collect();
@@ -112,17 +114,7 @@ fn a_study_on_the_gpu_writes_the_cpu_study_bytes() {
     );
     let run = |name: &str, backend: &str| {
         let out = d.join(name);
-        let o = bin()
-            .args([
-                "study",
-                spec.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .args(["--backend", backend])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        study_ok(&spec, &out, &["--backend", backend]);
         out
     };
     let (cpu, on_gpu) = (run("cpu", "cpu"), run("gpu", "gpu"));
