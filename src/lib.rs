@@ -22,6 +22,7 @@ pub mod jobs;
 pub mod method;
 pub mod photons;
 pub mod plot;
+pub mod products;
 pub mod score;
 pub mod sim;
 pub mod stats;

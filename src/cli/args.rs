@@ -193,3 +193,33 @@ pub fn scenario(
     sc.validate().map_err(Error::new)?;
     Ok(sc)
 }
+
+/// Normal-point options, shared by `extract` and `batch`.
+#[derive(Args, Clone)]
+pub struct NpArgs {
+    /// Normal-point bin length (s) instead of the ILRS length for the target's altitude.
+    #[arg(long)]
+    np_bin: Option<f64>,
+    /// Fewest returns a normal point takes (the ILRS minimum: 3 at night, 6 by day).
+    #[arg(long, default_value_t = 3)]
+    np_min: usize,
+}
+
+impl NpArgs {
+    pub fn settings(&self) -> Result<vbspc::products::normal_points::NpSettings> {
+        if let Some(b) = self.np_bin {
+            if !(b.is_finite() && b > 0.0 && b <= 86_400.0) {
+                return Err(Error::usage(format!(
+                    "--np-bin {b}: a bin length is a positive number of seconds, at most a day"
+                )));
+            }
+        }
+        if self.np_min == 0 {
+            return Err(Error::usage("--np-min must be at least 1"));
+        }
+        Ok(vbspc::products::normal_points::NpSettings {
+            bin: self.np_bin,
+            min_returns: self.np_min,
+        })
+    }
+}

@@ -9,7 +9,7 @@ use vbspc::io::output::is_std;
 use vbspc::jobs::job::extract_file;
 use vbspc::jobs::report::{Format, Outputs, PassReport, Reading};
 
-use crate::cli::args::RunArgs;
+use crate::cli::args::{NpArgs, RunArgs};
 
 #[derive(Args)]
 pub struct ExtractArgs {
@@ -33,6 +33,13 @@ pub struct ExtractArgs {
     /// original beside it as INPUT.bak (which must not exist yet).
     #[arg(long, conflicts_with = "crd_out")]
     in_place: bool,
+    /// Normal points: NP.npt, a CRD normal-point file for CRD input (each pass's headers, a
+    /// record 11 per bin, a record 50 per target), or NP.csv (the same fields, the range in
+    /// metres); `-` writes standard output (CRD).
+    #[arg(long)]
+    np_out: Option<PathBuf>,
+    #[command(flatten)]
+    np: NpArgs,
     /// Count malformed CRD records as warnings instead of failing.
     #[arg(long)]
     lenient: bool,
@@ -55,6 +62,8 @@ pub fn run(args: ExtractArgs) -> Result<()> {
         trajectories,
         crd_out,
         in_place,
+        np_out,
+        np,
         lenient,
         block_photons,
         timings,
@@ -82,6 +91,8 @@ pub fn run(args: ExtractArgs) -> Result<()> {
             crd_out
         },
         backup,
+        normal_points: np_out,
+        np: np.settings()?,
     };
     if block_photons == 0 {
         return Err(Error::usage("--block-photons must be at least 1"));
@@ -104,6 +115,7 @@ pub fn run(args: ExtractArgs) -> Result<()> {
         photons: n,
         signal: found,
         ex,
+        products,
     } in &report.passes
     {
         crate::cli::say!(
@@ -111,6 +123,17 @@ pub fn run(args: ExtractArgs) -> Result<()> {
             ex.tracks.len(),
             method.describe()
         );
+        for p in products {
+            let s = &p.stats;
+            crate::cli::say!(
+                "  target {}: {} normal points of {} s, {} returns kept, pass RMS {:.1} mm",
+                p.target,
+                s.normal_points,
+                p.bin,
+                s.kept,
+                s.spread.rms * 1e3
+            );
+        }
         for note in &ex.notes {
             crate::cli::say!("  note: {note}");
         }

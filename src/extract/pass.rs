@@ -161,10 +161,10 @@ fn central_width(y: &[f64]) -> f64 {
 /// The nearest a space object's range can be (m): no orbit lies below about 100 km. A smaller
 /// range is measured from somewhere else (a gate's start, a simulation's origin), where the
 /// squared model means nothing.
-const ORBITAL_RANGE: f64 = 1e5;
+pub(crate) const ORBITAL_RANGE: f64 = 1e5;
 
 /// The firing period: the typical spacing of consecutive epochs that are one period apart.
-fn pulse_period(epochs: &[f64]) -> f64 {
+pub(crate) fn pulse_period(epochs: &[f64]) -> f64 {
     // Epochs are distinct and sorted, so every spacing is positive.
     let mut d: Vec<f64> = epochs.windows(2).map(|w| w[1] - w[0]).collect();
     if d.is_empty() {

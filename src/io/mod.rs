@@ -2,5 +2,6 @@
 //! and trajectories written (`output`).
 
 pub mod crd;
+pub mod normal_points;
 pub mod output;
 pub mod table;

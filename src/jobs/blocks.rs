@@ -15,9 +15,11 @@ use crate::error::{Error, Result};
 use crate::extract::track::{Extraction, Track};
 use crate::io::output::{write_output, Target, Trajectories};
 use crate::io::table::{Labelled, Rows};
+use crate::jobs::job::is_csv_name;
 use crate::jobs::report::{Outputs, PassReport, Report};
 use crate::method::Method;
 use crate::photons::Photons;
+use crate::products::normal_points::{form, PassFacts};
 
 /// Default block: 2^20 photons (a block's extraction peaks at about 135 B a photon, its rows
 /// as read about 100 B more).
@@ -36,6 +38,12 @@ pub fn extract_csv(
     method: &Method,
     block: usize,
 ) -> Result<Report> {
+    if let Some(p) = out.normal_points.as_deref().filter(|p| !is_csv_name(p)) {
+        return Err(Error::usage(format!(
+            "--np-out {}: a photon table has no CRD headers to give its normal points; name a .csv file",
+            p.display()
+        )));
+    }
     let mut rows = Rows::new(
         input,
         BufReader::with_capacity(1 << 16, data),
@@ -44,6 +52,8 @@ pub fn extract_csv(
     let (labelled, header) = Labelled::new(rows.headers());
     let mut joiner = Joiner::default();
     let mut passes = Vec::new();
+    // The labelled photons, kept only for normal points: they take the whole table.
+    let mut labelled_photons = (Vec::new(), Vec::new(), Vec::new());
     write_output(&out.labels, |w| {
         let io = |e: csv::Error| Error::io(&out.labels, std::io::Error::other(e));
         let mut wtr = csv::Writer::from_writer(w);
@@ -59,6 +69,12 @@ pub fn extract_csv(
                 .collect();
             for (rec, &id) in blk.records.iter().zip(&labels).skip(blk.context()) {
                 labelled.write(wtr, rec, id).map_err(io)?;
+            }
+            if out.normal_points.is_some() {
+                let ctx = blk.context();
+                labelled_photons.0.extend(&blk.photons.t[ctx..]);
+                labelled_photons.1.extend(&blk.photons.range[ctx..]);
+                labelled_photons.2.extend(&labels[ctx..]);
             }
             passes.push(blk.report(input, ex));
             Ok(labels)
@@ -117,6 +133,14 @@ pub fn extract_csv(
     })?;
     if let Some(p) = &out.trajectories {
         joiner.trajectories.write(p)?;
+    }
+    if let Some(p) = &out.normal_points {
+        let (t, r, l) = &labelled_photons;
+        let products = form((t, r, l), PassFacts::default(), &out.np);
+        write_output(p, |w| crate::io::normal_points::write_csv(w, p, &products))?;
+        if let Some(last) = passes.last_mut() {
+            last.products = products;
+        }
     }
     Ok(Report {
         passes,
@@ -201,6 +225,7 @@ impl Block {
             photons: n - ctx,
             signal,
             ex,
+            products: Vec::new(),
         }
     }
 }

@@ -7,11 +7,13 @@ use std::path::Path;
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::io::crd;
+use crate::io::normal_points;
 use crate::io::output::{is_std, write_atomically, write_output, RunOutputs, Trajectories};
 use crate::jobs::blocks;
 use crate::jobs::report::{Format, Outputs, PassReport, Reading, Report};
 use crate::method::Method;
 use crate::photons::Photons;
+use crate::products::normal_points::form;
 
 /// Extracts every pass of `input` (`-`: a photon table on standard input) and writes `out`.
 /// Target ids run on across passes. An output that would overwrite the input or another output
@@ -32,6 +34,7 @@ pub fn extract_file(
             ("--trajectories", out.trajectories.as_deref()),
             ("--crd-out", crd_out),
             ("--in-place's backup", out.backup.as_deref()),
+            ("--np-out", out.normal_points.as_deref()),
         ],
     )?;
     if let Some(b) = out.backup.as_deref().filter(|b| b.exists()) {
@@ -78,6 +81,12 @@ pub fn extract_file(
             blocks::extract_csv(input, Box::new(file), out, cfg, method, reading.block)
         }
     })
+}
+
+/// Whether an output is named as a CSV file (`.csv`, any case).
+pub fn is_csv_name(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
 }
 
 /// A CRD LABELS.csv row: epoch, range, station flag, our label, line.
@@ -141,14 +150,37 @@ fn extract_crd(
             .extend(Trajectories::from_tracks(&ex.tracks, next_id).targets);
         next_id += ex.tracks.len() as u32;
         rows.extend(crd_rows(pass, &ex.labels));
+        let products = match out.normal_points {
+            Some(_) => form(
+                (&pass.t, &pass.range, &ex.labels),
+                pass.setup.facts(),
+                &out.np,
+            ),
+            None => Vec::new(),
+        };
         passes.push(PassReport {
             name: format!("{} {} {}", pass.station, pass.target, pass.start),
             photons: pass.t.len(),
             signal: ex.labels.iter().filter(|&&l| l != 0).count(),
             ex,
+            products,
         });
     }
     write_crd_rows(&out.labels, &rows)?;
+    if let Some(p) = &out.normal_points {
+        write_output(p, |w| {
+            if is_csv_name(p) {
+                let all: Vec<_> = passes.iter().flat_map(|r| r.products.clone()).collect();
+                normal_points::write_csv(w, p, &all)
+            } else {
+                let each: Vec<_> = (file.passes.iter())
+                    .zip(&passes)
+                    .map(|(pass, r)| (pass, r.products.as_slice()))
+                    .collect();
+                normal_points::write_crd(w, p, file.version, &each)
+            }
+        })?;
+    }
     if let Some(p) = &out.trajectories {
         trajectories.write(p)?;
     }

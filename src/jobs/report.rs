@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use crate::extract::track::Extraction;
+use crate::products::normal_points::{NpSettings, TargetProducts};
 
 /// Where `extract` writes.
 #[derive(Clone, Debug, Default)]
@@ -13,6 +14,9 @@ pub struct Outputs {
     pub crd_out: Option<PathBuf>,
     /// `--in-place`: `crd_out` is the CRD input itself, whose original is first kept here.
     pub backup: Option<PathBuf>,
+    /// Normal points: CRD, or CSV where the name ends in `.csv`.
+    pub normal_points: Option<PathBuf>,
+    pub np: NpSettings,
 }
 
 /// What one pass (a CRD pass, or a block of a photon table) gave.
@@ -23,6 +27,8 @@ pub struct PassReport {
     pub signal: usize,
     /// The extraction; its labels may be gone (written already).
     pub ex: Extraction,
+    /// Each target's trend, normal points and pass statistics, where they were asked for.
+    pub products: Vec<TargetProducts>,
 }
 
 /// What one input gave, pass by pass.

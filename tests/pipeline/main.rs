@@ -24,6 +24,7 @@ mod cli;
 
 mod layout;
 
+mod products;
 mod properties;
 mod safety;
 mod scenes;

@@ -8,6 +8,7 @@
 use std::path::Path;
 
 use crate::error::{Error, Result};
+use crate::products::normal_points::PassFacts;
 
 /// Speed of light (m/s); one-way range = C * tof / 2 (no atmosphere/delay corrections).
 pub const C: f64 = 299_792_458.0;
@@ -29,6 +30,37 @@ pub struct CrdPass {
     pub flag: Vec<u8>,
     /// 1-based line number of each range record.
     pub line: Vec<u32>,
+    /// What a normal-point file of the pass repeats and copies (see [`Setup`]).
+    pub setup: Setup,
+}
+
+impl Setup {
+    /// What the pass's normal points need to know of its target.
+    pub fn facts(&self) -> PassFacts<'_> {
+        PassFacts {
+            fire_rate: self.fire_rate,
+            ilrs_id: self.ilrs_id.as_deref(),
+            elevations: &self.elevations,
+        }
+    }
+}
+
+/// The records and fields of a pass that its normal points repeat: the headers in effect (H1,
+/// H2, H3, then H4 and H5), its configuration (C0-C7, 60), meteorological (20, 21) and
+/// calibration (40-42) records, as lines in file order; and the fields a record 11 copies.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Setup {
+    pub lines: Vec<String>,
+    /// H3's ILRS satellite identifier.
+    pub ilrs_id: Option<String>,
+    /// C1's nominal fire rate (Hz).
+    pub fire_rate: Option<f64>,
+    /// Record 30's pointing: epoch (as the range records' `t`) and elevation (degrees).
+    pub elevations: Vec<(f64, f64)>,
+    /// The first range record's system configuration id, epoch event and detector channel.
+    pub sysconfig: String,
+    pub epoch_event: String,
+    pub detector_channel: String,
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -192,6 +224,10 @@ enum Rec {
     End, // H8 / H9
     Range,
     NormalPoint,
+    /// Kept for the pass's normal points: H5, configuration, meteorological, calibration.
+    Setup,
+    /// Pointing angles: their elevation tells the target's altitude.
+    Angles,
     Other,
     Comment,
 }
@@ -204,11 +240,13 @@ fn record_kind(id: &str) -> Option<Rec> {
         (b'h', b'3') => Rec::H3,
         (b'h', b'4') => Rec::H4,
         (b'h', b'8' | b'9') => Rec::End,
-        (b'h', b'5'..=b'7') | (b'c', b'0'..=b'7') => Rec::Other,
+        (b'h', b'5') | (b'c', b'0'..=b'7') | (b'6', b'0') => Rec::Setup,
+        (b'2', b'0' | b'1') | (b'4', b'0'..=b'2') => Rec::Setup,
+        (b'h', b'6' | b'7') => Rec::Other,
         (b'1', b'0') => Rec::Range,
         (b'1', b'1') => Rec::NormalPoint,
-        (b'1', b'2') | (b'2', b'0' | b'1') | (b'3', b'0') | (b'4', b'0'..=b'2') => Rec::Other,
-        (b'5', b'0') | (b'6', b'0') => Rec::Other,
+        (b'3', b'0') => Rec::Angles,
+        (b'1', b'2') | (b'5', b'0') => Rec::Other,
         // Comments, and the user-defined records 90-99, which the specification asks readers to
         // pass over.
         (b'0', b'0') | (b'9', b'0'..=b'9') => Rec::Comment,
@@ -240,6 +278,9 @@ struct Scanner<'p> {
     version: Option<u8>,
     station: String,
     target: String,
+    /// The H1, H2 and H3 lines in effect, and H3's satellite id.
+    headers: [Option<String>; 3],
+    ilrs_id: Option<String>,
     /// The pass being read, and those complete but not yet handed on.
     current: Option<CrdPass>,
     done: Vec<CrdPass>,
@@ -289,6 +330,11 @@ impl Scanner<'_> {
             station: self.station.clone(),
             target: self.target.clone(),
             start: start.to_string(),
+            setup: Setup {
+                lines: self.headers.iter().flatten().cloned().collect(),
+                ilrs_id: self.ilrs_id.clone(),
+                ..Setup::default()
+            },
             ..CrdPass::default()
         };
         self.done.extend(self.current.replace(next));
@@ -297,10 +343,10 @@ impl Scanner<'_> {
         self.day_offset = 0.0;
     }
 
-    /// Handles one non-blank line; `at` is the line's byte offset in the whole text.
+    /// Handles one non-blank line, `text`; `at` is its byte offset in the whole text.
     fn record(
         &mut self,
-        toks: &[(usize, &str)],
+        (text, toks): (&str, &[(usize, &str)]),
         line: usize,
         at: usize,
         spans: Option<&mut Vec<FlagSpan>>,
@@ -335,12 +381,21 @@ impl Scanner<'_> {
                     ));
                 };
                 self.version.get_or_insert(v as u8);
+                self.headers[0] = Some(text.trim_end().to_string());
             }
-            Rec::H2 => self.station = name(1),
-            Rec::H3 => self.target = name(1),
+            Rec::H2 => {
+                self.station = name(1);
+                self.headers[1] = Some(text.trim_end().to_string());
+            }
+            Rec::H3 => {
+                self.target = name(1);
+                self.ilrs_id = toks.get(2).map(|t| t.1.to_string());
+                self.headers[2] = Some(text.trim_end().to_string());
+            }
             Rec::H4 => {
                 // Open the pass first so that, when lenient, its records still land in it.
                 self.open_pass("?");
+                self.keep(text);
                 let mut f = [0u32; 6];
                 for (k, v) in f.iter_mut().enumerate() {
                     let (_, tok) = self.token(toks, k + 2, line, "start")?;
@@ -391,6 +446,12 @@ impl Scanner<'_> {
                 if !self.open {
                     self.open_pass("?");
                 }
+                if let Some(p) = self.current.as_mut().filter(|p| p.t.is_empty()) {
+                    let field = |i: usize| toks.get(i).map_or("0", |t| t.1).to_string();
+                    p.setup.sysconfig = field(3);
+                    p.setup.epoch_event = field(4);
+                    p.setup.detector_channel = field(6);
+                }
                 // Midnight: a big step back in seconds of day is the next day, not a jump in time.
                 if self.prev_sod.is_some_and(|p| sod < p - 43_200.0) {
                     self.day_offset += 86_400.0;
@@ -412,9 +473,44 @@ impl Scanner<'_> {
                 }
             }
             Rec::NormalPoint => self.normal_points += 1,
+            Rec::Setup => {
+                if id.eq_ignore_ascii_case("c1") {
+                    let rate = toks.get(5).and_then(|t| t.1.parse::<f64>().ok());
+                    if let Some(p) = self.current.as_mut() {
+                        p.setup.fire_rate = rate.filter(|r| r.is_finite() && *r > 0.0);
+                    }
+                }
+                self.keep(text);
+            }
+            Rec::Angles => {
+                let field = |i: usize| toks.get(i).and_then(|t| t.1.parse::<f64>().ok());
+                let (sod, elevation) = (field(1), field(3));
+                // Past midnight as the range records are counted, also before the next of them.
+                let turn = |sod: f64| {
+                    let ahead = self.prev_sod.is_some_and(|p| sod < p - 43_200.0);
+                    self.day_offset + if ahead { 86_400.0 } else { 0.0 }
+                };
+                if let (Some(sod), Some(e)) = (sod, elevation) {
+                    let t = sod + turn(sod);
+                    if let Some(p) = self
+                        .current
+                        .as_mut()
+                        .filter(|_| (-90.0..=90.0).contains(&e))
+                    {
+                        p.setup.elevations.push((t, e));
+                    }
+                }
+            }
             Rec::Other | Rec::Comment => {}
         }
         Ok(())
+    }
+
+    /// A setup record of the open pass (see [`Setup`]).
+    fn keep(&mut self, text: &str) {
+        if let Some(p) = self.current.as_mut().filter(|_| self.open) {
+            p.setup.lines.push(text.trim_end().to_string());
+        }
     }
 }
 
@@ -425,6 +521,8 @@ impl<'p> Scanner<'p> {
             version: None,
             station: "?".into(),
             target: "?".into(),
+            headers: [None, None, None],
+            ilrs_id: None,
             current: None,
             done: Vec::new(),
             open: false,
@@ -446,7 +544,7 @@ impl<'p> Scanner<'p> {
     ) -> Result<()> {
         let mut toks = Vec::new();
         split_tokens(line, &mut toks);
-        match self.record(&toks, number, at, spans) {
+        match self.record((line, &toks), number, at, spans) {
             Err(_) if lenient => {
                 *warnings += 1;
                 Ok(())
