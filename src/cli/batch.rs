@@ -8,7 +8,7 @@ use vbspc::error::{Error, Result};
 use vbspc::jobs::batch::{batch, summary_table, BatchOptions};
 use vbspc::jobs::study::Shard;
 
-use crate::cli::args::RunArgs;
+use crate::cli::args::{NpArgs, RunArgs};
 
 #[derive(Args)]
 pub struct BatchArgs {
@@ -16,8 +16,9 @@ pub struct BatchArgs {
     /// .crd and .v2c files, any case).
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
-    /// The output folder: NAME.PASS.labels.csv, .traj.json, .summary.json, and summary.csv
-    /// (every pass in the folder); settings.json records what made them.
+    /// The output folder: NAME.PASS.labels.csv, .traj.json, .summary.json (with the pass
+    /// statistics), and summary.csv (every pass in the folder); settings.json records what
+    /// made them.
     #[arg(long, short = 'o', visible_alias = "output")]
     out: PathBuf,
     /// Count malformed CRD records as warnings instead of failing.
@@ -29,6 +30,12 @@ pub struct BatchArgs {
     /// A folder for a copy of each CRD file with its filter flags set from the labels.
     #[arg(long)]
     crd_out: Option<PathBuf>,
+    /// Write each pass's normal points: NAME.PASS.npt (CRD) for a CRD pass, NAME.PASS.np.csv
+    /// for a photon table.
+    #[arg(long)]
+    np_out: bool,
+    #[command(flatten)]
+    np: NpArgs,
     /// Run only the i-th of N deterministic shares of the passes (by file and pass, stable as
     /// files are added), e.g. one Slurm array task each; `vbspc merge` joins their folders.
     #[arg(long, default_value = "0/1")]
@@ -44,6 +51,8 @@ pub fn run(args: BatchArgs) -> Result<()> {
         lenient,
         force,
         crd_out,
+        np_out,
+        np,
         shard,
         run,
     } = args;
@@ -55,6 +64,8 @@ pub fn run(args: BatchArgs) -> Result<()> {
         force,
         crd_out,
         shard: Shard::parse(&shard).map_err(Error::usage)?,
+        np: np.settings()?,
+        np_out,
     };
     let r = batch(&inputs, &out, &cfg, &method, &opts)?;
     print!("{}", summary_table(&r.rows));

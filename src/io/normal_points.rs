@@ -28,15 +28,28 @@ fn sod(t: f64) -> f64 {
 
 /// H4 with its data type (the first field) set to 1, normal points, every other byte kept.
 fn as_normal_point_header(h4: &str) -> String {
-    let trimmed = h4.trim_start();
-    let lead = h4.len() - trimmed.len();
-    let mut fields = trimmed.splitn(2, char::is_whitespace);
-    let id = fields.next().unwrap_or("H4");
-    let rest = fields.next().unwrap_or("");
-    let body = rest.trim_start();
-    let gap = rest.len() - body.len();
-    let value_end = body.find(char::is_whitespace).unwrap_or(body.len());
-    format!("{}{id}{}1{}", &h4[..lead], &rest[..gap], &body[value_end..])
+    let is_space = |b: &u8| b.is_ascii_whitespace();
+    let bytes = h4.as_bytes();
+    let id_start = bytes.iter().position(|b| !is_space(b)).unwrap_or(0);
+    let id_end = id_start
+        + bytes[id_start..]
+            .iter()
+            .position(is_space)
+            .unwrap_or(bytes.len() - id_start);
+    let value_start = id_end
+        + bytes[id_end..]
+            .iter()
+            .position(|b| !is_space(b))
+            .unwrap_or(bytes.len() - id_end);
+    let value_end = value_start
+        + bytes[value_start..]
+            .iter()
+            .position(is_space)
+            .unwrap_or(bytes.len() - value_start);
+    if value_start == value_end {
+        return format!("{} 1", h4.trim_end());
+    }
+    format!("{}1{}", &h4[..value_start], &h4[value_end..])
 }
 
 /// Writes the normal points of every pass (each with its targets' products) as CRD of
@@ -258,7 +271,10 @@ mod tests {
         let text = "H1 CRD  2 2026 12 13 00\n11 1.0 0.1 std 2 30.0 3 80.0 0 0 0 1.0 0\n";
         // v2 adds the signal-to-noise ratio: 13 fields are one short.
         let err = read_crd(Path::new("x.npt"), text).unwrap_err().to_string();
-        assert!(err.contains("x.npt") && err.contains("line 2"), "{err}");
+        assert!(
+            err.contains("x.npt:2") && err.contains("record_11"),
+            "{err}"
+        );
         let v1 = "H1 CRD  1 2026 12 13 00\n11 1.0 0.1 std 2 30.0 3 80.0 0 0 0 1.0 0\n";
         assert_eq!(read_crd(Path::new("x.npt"), v1).unwrap().len(), 1);
     }

@@ -15,6 +15,7 @@ use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::extract::track::Extraction;
 use crate::io::crd::{self, CrdPass};
+use crate::io::normal_points;
 use crate::io::output::{same_file, write_atomically, RunOutputs, Trajectories};
 use crate::io::table;
 use crate::jobs::job::{crd_rows, write_crd_rows, CrdRow};
@@ -22,6 +23,7 @@ use crate::jobs::progress;
 use crate::jobs::study::Shard;
 use crate::method::Method;
 use crate::photons::Photons;
+use crate::products::normal_points::{form, NpSettings, PassFacts};
 use crate::score::classify;
 
 /// One pass in the summary.
@@ -41,8 +43,15 @@ pub struct PassRow {
     pub targets: usize,
     /// F1 of our labels against the station's flags (records flagged 1 or 2).
     pub agreement_f1: Option<f64>,
-    /// Largest RMS residual of a fitted segment (m).
-    pub fit_rms_m: Option<f64>,
+    /// The pass statistics of its main target (the most returns kept): the residuals about
+    /// its pass trend (m), returns per pulse fired over its span (%); and the normal points
+    /// formed, all targets together.
+    pub rms_m: Option<f64>,
+    pub skew: Option<f64>,
+    pub kurtosis: Option<f64>,
+    pub peak_minus_mean_m: Option<f64>,
+    pub return_rate: Option<f64>,
+    pub normal_points: usize,
     /// Wall time of the pass's extraction: kept apart from the summaries (`STEM.seconds`,
     /// `times.csv`), which are the same on every machine.
     #[serde(skip)]
@@ -60,6 +69,9 @@ pub struct BatchOptions {
     pub crd_out: Option<PathBuf>,
     /// This run's share of the passes (`--shard i/N`).
     pub shard: Shard,
+    /// Normal points: how they are formed, and whether each pass's are written.
+    pub np: NpSettings,
+    pub np_out: bool,
 }
 
 /// What `batch` did.
@@ -154,7 +166,7 @@ pub fn batch(
     if let Some(dir) = crd_out {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
-    let resume = settled(out, cfg, method, force)?;
+    let resume = settled(out, cfg, method, opts, force)?;
     let sizes: Vec<u64> = inputs
         .iter()
         .map(|p| {
@@ -188,7 +200,14 @@ pub fn batch(
                 report.resumed += 1;
                 report.rows.push(row);
             } else {
-                let row = run_pass(input, &name, k, &stem, &photons, pass, cfg, method)?;
+                let row = run_pass(
+                    input,
+                    (&name, k, &stem),
+                    &photons,
+                    pass,
+                    (cfg, method),
+                    opts,
+                )?;
                 let json = serde_json::to_string_pretty(&row).map_err(std::io::Error::other);
                 write_atomically(&with_suffix(&stem, "seconds"), |w| {
                     writeln!(w, "{:.3}", row.seconds)
@@ -273,11 +292,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
         for e in std::fs::read_dir(d).map_err(|e| Error::io(d, e))? {
             let path = e.map_err(|e| Error::io(d, e))?.path();
             let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
-            let per_pass = name.as_deref().is_some_and(|n| {
-                [".labels.csv", ".traj.json", ".summary.json", ".seconds"]
-                    .iter()
-                    .any(|x| n.ends_with(x))
-            });
+            let per_pass = name
+                .as_deref()
+                .is_some_and(|n| PER_PASS.iter().any(|x| n.ends_with(x)));
             if per_pass {
                 let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
                 write_atomically(&out.join(path.file_name().expect("a name")), |w| {
@@ -290,16 +307,33 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
     summarise(out)
 }
 
+/// The suffixes of a pass's own files in a batch folder.
+const PER_PASS: [&str; 6] = [
+    ".labels.csv",
+    ".traj.json",
+    ".npt",
+    ".np.csv",
+    ".summary.json",
+    ".seconds",
+];
+
 /// The settings a folder's results were made with (`settings.json`): the tool's version, the
 /// method and the detector's configuration. A folder made with others is an error, so that a
 /// rerun never passes off earlier results as its own; `force` redoes every pass instead. True
 /// where the passes already done may be kept.
-fn settled(out: &Path, cfg: &Config, method: &Method, force: bool) -> Result<bool> {
+fn settled(
+    out: &Path,
+    cfg: &Config,
+    method: &Method,
+    opts: &BatchOptions,
+    force: bool,
+) -> Result<bool> {
     let path = out.join("settings.json");
     let now = serde_json::json!({
         "version": env!("CARGO_PKG_VERSION"),
         "method": method.settings(),
         "config": format!("{cfg:?}"),
+        "normal_points": format!("{:?}, written: {}", opts.np, opts.np_out),
     });
     let before: Option<serde_json::Value> = std::fs::read_to_string(&path)
         .ok()
@@ -361,16 +395,13 @@ fn complete(summary: &Path) -> Option<PassRow> {
     serde_json::from_str(&text).ok()
 }
 
-#[allow(clippy::too_many_arguments)]
 fn run_pass(
     input: &Path,
-    name: &str,
-    k: usize,
-    stem: &Path,
+    (name, k, stem): (&str, usize, &Path),
     photons: &Photons,
     pass: Option<&CrdPass>,
-    cfg: &Config,
-    method: &Method,
+    (cfg, method): (&Config, &Method),
+    opts: &BatchOptions,
 ) -> Result<PassRow> {
     let clock = Instant::now();
     let ex = method.run(photons, cfg)?;
@@ -384,12 +415,29 @@ fn run_pass(
     }
     let traj = Trajectories::from_tracks(&ex.tracks, 1);
     traj.write(&with_suffix(stem, "traj.json"))?;
-    let fit_rms_m = traj
-        .targets
+    let facts = pass.map_or(PassFacts::default(), |p| p.setup.facts());
+    let products = form((&photons.t, &photons.range, &ex.labels), facts, &opts.np);
+    if opts.np_out {
+        match pass {
+            Some(p) => {
+                let path = with_suffix(stem, "npt");
+                write_atomically(&path, |w| {
+                    normal_points::write_crd(w, &path, p.setup.version, &[(p, &products)])
+                        .map_err(std::io::Error::other)
+                })?;
+            }
+            None => {
+                let path = with_suffix(stem, "np.csv");
+                write_atomically(&path, |w| {
+                    normal_points::write_csv(w, &path, &products).map_err(std::io::Error::other)
+                })?;
+            }
+        }
+    }
+    let main = products
         .iter()
-        .flat_map(|t| &t.segments)
-        .map(|s| s.rms_m)
-        .reduce(f64::max);
+        .max_by_key(|p| p.stats.kept)
+        .map(|p| &p.stats);
     let (station_signal, agreement_f1) = pass.map_or((None, None), |p| agreement(p, &ex));
     Ok(PassRow {
         file: name.to_string(),
@@ -402,7 +450,12 @@ fn run_pass(
         found: ex.labels.iter().filter(|&&l| l != 0).count(),
         targets: ex.tracks.len(),
         agreement_f1,
-        fit_rms_m,
+        rms_m: main.map(|s| s.spread.rms),
+        skew: main.map(|s| s.spread.skew),
+        kurtosis: main.map(|s| s.spread.kurtosis),
+        peak_minus_mean_m: main.map(|s| s.spread.peak_minus_mean),
+        return_rate: main.map(|s| s.return_rate),
+        normal_points: products.iter().map(|p| p.stats.normal_points).sum(),
         seconds: clock.elapsed().as_secs_f64(),
     })
 }
@@ -449,11 +502,11 @@ fn opt<T: std::fmt::Display>(v: &Option<T>) -> String {
 /// `summary.csv`: one row per pass, in input and pass order.
 pub fn summary_csv(rows: &[PassRow]) -> String {
     let mut s = String::from(
-        "file,pass,station,target,start,photons,station_signal,found,targets,agreement_f1,fit_rms_m\n",
+        "file,pass,station,target,start,photons,station_signal,found,targets,agreement_f1,rms_m,skew,kurtosis,peak_minus_mean_m,return_rate,normal_points\n",
     );
     for r in rows {
         s += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.file,
             r.pass,
             r.station,
@@ -464,7 +517,12 @@ pub fn summary_csv(rows: &[PassRow]) -> String {
             r.found,
             r.targets,
             opt(&r.agreement_f1.map(|v| format!("{v:.4}"))),
-            opt(&r.fit_rms_m.map(|v| format!("{v:.5}"))),
+            opt(&r.rms_m.map(|v| format!("{v:.5}"))),
+            opt(&r.skew.map(|v| format!("{v:.3}"))),
+            opt(&r.kurtosis.map(|v| format!("{v:.3}"))),
+            opt(&r.peak_minus_mean_m.map(|v| format!("{v:.5}"))),
+            opt(&r.return_rate.map(|v| format!("{v:.3}"))),
+            r.normal_points,
         );
     }
     s
@@ -474,12 +532,25 @@ pub fn summary_csv(rows: &[PassRow]) -> String {
 pub fn summary_table(rows: &[PassRow]) -> String {
     let w = rows.iter().map(|r| r.file.len()).max().unwrap_or(4).max(4);
     let mut s = format!(
-        "{:<w$} {:>4} {:<8} {:<10} {:>8} {:>8} {:>8} {:>7} {:>9}\n",
-        "file", "pass", "station", "target", "photons", "station", "found", "agree", "fit_mm"
+        "{:<w$} {:>4} {:<8} {:<10} {:>8} {:>8} {:>8} {:>7} {:>7} {:>6} {:>6} {:>7} {:>6} {:>4}\n",
+        "file",
+        "pass",
+        "station",
+        "target",
+        "photons",
+        "station",
+        "found",
+        "agree",
+        "rms_mm",
+        "skew",
+        "kurt",
+        "pmm_mm",
+        "rate%",
+        "np"
     );
     for r in rows {
         s += &format!(
-            "{:<w$} {:>4} {:<8} {:<10} {:>8} {:>8} {:>8} {:>7} {:>9}\n",
+            "{:<w$} {:>4} {:<8} {:<10} {:>8} {:>8} {:>8} {:>7} {:>7} {:>6} {:>6} {:>7} {:>6} {:>4}\n",
             r.file,
             r.pass,
             r.station,
@@ -488,7 +559,12 @@ pub fn summary_table(rows: &[PassRow]) -> String {
             opt(&r.station_signal),
             r.found,
             opt(&r.agreement_f1.map(|v| format!("{v:.3}"))),
-            opt(&r.fit_rms_m.map(|v| format!("{:.1}", v * 1e3)))
+            opt(&r.rms_m.map(|v| format!("{:.1}", v * 1e3))),
+            opt(&r.skew.map(|v| format!("{v:.2}"))),
+            opt(&r.kurtosis.map(|v| format!("{v:.2}"))),
+            opt(&r.peak_minus_mean_m.map(|v| format!("{:.1}", v * 1e3))),
+            opt(&r.return_rate.map(|v| format!("{v:.1}"))),
+            r.normal_points
         );
     }
     s

@@ -88,8 +88,16 @@ pub fn altitude_km(t: &[f64], r: &[f64]) -> Option<f64> {
         let c2 = (b2 * s11 - b1 * s12) / det;
         (yy - c1 * b1 - c2 * b2).max(0.0)
     };
-    // A coarse scan in log altitude, then golden-section refinement about its best.
-    let (lo, hi) = (100.0f64.ln(), 60_000.0f64.ln());
+    // The nearest range bounds the altitude: no higher than it (overhead), no lower than a
+    // target on the horizon at that range. A coarse scan in log altitude between them, then
+    // golden-section refinement about its best.
+    let nearest = pts.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let (lo, hi) = (
+        (((RE * RE + nearest * nearest).sqrt() - RE) / 1e3)
+            .max(1.0)
+            .ln(),
+        (nearest / 1e3).max(2.0).ln(),
+    );
     let steps = 400;
     let at = |k: usize| (lo + (hi - lo) * k as f64 / steps as f64).exp();
     let best = (0..=steps)

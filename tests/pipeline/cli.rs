@@ -312,7 +312,7 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
     let run = || {
         let mut args = vec!["batch".to_string(), "--out".into(), d.display().to_string()];
         args.extend(inputs.iter().map(|p| p.display().to_string()));
-        args.extend(["--backend".into(), "cpu".into()]);
+        args.extend(["--backend".into(), "cpu".into(), "--np-out".into()]);
         let o = bin().args(&args).output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stderr).into_owned()
@@ -369,6 +369,40 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
                 "{file} pass {pass}: {found} of {photons} found"
             );
         }
+    }
+    // The pass statistics: each MLRS pass's RMS about its trend within a tenth of the
+    // station's own (record 50 of its normal-point file, two-way ps), and normal points
+    // written for every pass.
+    let station_rms_ps = [
+        ("7080_STELLA_crd_071220_2128_0.frd", 1, 80.1),
+        ("7080_etalon2_crd_20080506_10_00.frd", 1, 125.0),
+        ("7080_lageos1_crd_20071202_16_00.frd", 1, 102.6),
+        ("beaconc_20070511.frd", 1, 88.4),
+        ("beaconc_20070511.frd", 2, 88.7),
+        ("beaconc_20070511.frd", 3, 102.2),
+    ];
+    let header: Vec<&str> = summary.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    for (file, pass, station) in station_rms_ps {
+        let row = rows
+            .iter()
+            .find(|r| (r[0], r[1]) == (file, &pass.to_string()[..]))
+            .unwrap();
+        let ours = row[col("rms_m")].parse::<f64>().unwrap() * 2.0 / 299_792_458.0 * 1e12;
+        assert!(
+            (ours / station - 1.0).abs() < 0.1,
+            "{file} {pass}: {ours} ps, station {station}"
+        );
+        assert!(row[col("normal_points")].parse::<usize>().unwrap() > 0);
+    }
+    for row in &rows {
+        let npt = d.join(format!(
+            "{}.{:03}.npt",
+            row[0],
+            row[1].parse::<usize>().unwrap()
+        ));
+        let text = std::fs::read_to_string(&npt).unwrap();
+        vbspc::io::normal_points::read_crd(&npt, &text).unwrap();
     }
     let labels = d.join("beaconc_20070511.frd.002.labels.csv");
     let first = std::fs::read(&labels).unwrap();

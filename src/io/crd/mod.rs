@@ -50,6 +50,8 @@ impl Setup {
 /// calibration (40-42) records, as lines in file order; and the fields a record 11 copies.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Setup {
+    /// The format version of the H1 in effect.
+    pub version: u8,
     pub lines: Vec<String>,
     /// H3's ILRS satellite identifier.
     pub ilrs_id: Option<String>,
@@ -331,6 +333,7 @@ impl Scanner<'_> {
             target: self.target.clone(),
             start: start.to_string(),
             setup: Setup {
+                version: self.version.unwrap_or(0),
                 lines: self.headers.iter().flatten().cloned().collect(),
                 ilrs_id: self.ilrs_id.clone(),
                 ..Setup::default()
