@@ -73,7 +73,8 @@ done
 
 # One line per CRD file: name passes records flagged tp fp fn found wall
 # Agreement with the station's filter flags over the records it flagged (1 noise, 2 signal);
-# ours = target > 0. Columns of LABELS.csv for CRD input: t,range,station_flag,line,target.
+# ours = target > 0. Columns of LABELS.csv for CRD input: t,range,station_flag,line,target,
+# then the pass: pass,station,object,start.
 crd="$work/crd.tsv"
 : >"$crd"
 for f in "$root"/data/crd/*.frd; do

@@ -204,6 +204,12 @@ fn write_plain<T>(
     Ok(value)
 }
 
+/// Whether an output is named as a CSV file (`.csv`, any case).
+pub fn is_csv_name(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+}
+
 /// `TRAJ.json`: R(t) = sum coeffs[i] (t - t0)^i on [t_start, t_end].
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Trajectories {
@@ -213,7 +219,20 @@ pub struct Trajectories {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Target {
     pub id: u32,
+    /// The CRD pass the target was found in (absent for a photon table).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pass: Option<PassId>,
     pub segments: Vec<SegmentOut>,
+}
+
+/// Which pass of a CRD file: its 1-based index in the file, station, target name and H4 start
+/// (UTC, `YYYY-MM-DD hh:mm:ss`); epochs `t` count seconds from that start's day.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct PassId {
+    pub index: usize,
+    pub station: String,
+    pub object: String,
+    pub start: String,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -234,6 +253,7 @@ impl Trajectories {
             .enumerate()
             .map(|(k, tr)| Target {
                 id: first_id + k as u32,
+                pass: None,
                 segments: tr
                     .fit
                     .segments

@@ -18,7 +18,7 @@ use crate::io::crd::{self, CrdPass};
 use crate::io::normal_points;
 use crate::io::output::{same_file, write_atomically, RunOutputs, Trajectories};
 use crate::io::table;
-use crate::jobs::job::{crd_rows, write_crd_rows, CrdRow};
+use crate::jobs::job::{crd_rows, pass_id, write_crd_rows, CrdRow};
 use crate::jobs::progress;
 use crate::jobs::study::Shard;
 use crate::method::Method;
@@ -406,14 +406,18 @@ fn run_pass(
     let clock = Instant::now();
     let ex = method.run(photons, cfg)?;
     let labels = with_suffix(stem, "labels.csv");
-    match pass {
-        Some(p) => {
-            let rows: Vec<CrdRow> = crd_rows(p, &ex.labels).collect();
-            write_crd_rows(&labels, &rows)?;
+    let id = pass.map(|p| pass_id(p, k));
+    match (pass, &id) {
+        (Some(p), Some(id)) => {
+            let rows: Vec<CrdRow> = crd_rows(p, k, &ex.labels).collect();
+            write_crd_rows(&labels, &rows, std::slice::from_ref(id))?;
         }
-        None => table::write_labels(input, &labels, &ex.labels)?,
+        _ => table::write_labels(input, &labels, &ex.labels)?,
     }
-    let traj = Trajectories::from_tracks(&ex.tracks, 1);
+    let mut traj = Trajectories::from_tracks(&ex.tracks, 1);
+    for t in &mut traj.targets {
+        t.pass = id.clone();
+    }
     traj.write(&with_suffix(stem, "traj.json"))?;
     let facts = pass.map_or(PassFacts::default(), |p| p.setup.facts());
     let products = form((&photons.t, &photons.range, &ex.labels), facts, &opts.np);

@@ -13,9 +13,8 @@ use std::path::Path;
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::extract::track::{Extraction, Track};
-use crate::io::output::{write_output, Target, Trajectories};
+use crate::io::output::{is_csv_name, write_output, Target, Trajectories};
 use crate::io::table::{Labelled, Rows};
-use crate::jobs::job::is_csv_name;
 use crate::jobs::report::{Outputs, PassReport, Report};
 use crate::method::Method;
 use crate::photons::Photons;
@@ -293,9 +292,11 @@ impl Joiner {
             }
             match self.trajectories.targets.iter_mut().find(|t| t.id == id) {
                 Some(t) => t.segments.extend(segments),
-                None if !segments.is_empty() => {
-                    self.trajectories.targets.push(Target { id, segments })
-                }
+                None if !segments.is_empty() => self.trajectories.targets.push(Target {
+                    id,
+                    pass: None,
+                    segments,
+                }),
                 None => {}
             }
         }

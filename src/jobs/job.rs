@@ -8,7 +8,9 @@ use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::io::crd;
 use crate::io::normal_points;
-use crate::io::output::{is_std, write_atomically, write_output, RunOutputs, Trajectories};
+use crate::io::output::{
+    is_csv_name, is_std, write_atomically, write_output, PassId, RunOutputs, Target, Trajectories,
+};
 use crate::jobs::blocks;
 use crate::jobs::report::{Format, Outputs, PassReport, Reading, Report};
 use crate::method::Method;
@@ -83,18 +85,23 @@ pub fn extract_file(
     })
 }
 
-/// Whether an output is named as a CSV file (`.csv`, any case).
-pub fn is_csv_name(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+/// A CRD LABELS.csv row: epoch, range, station flag, our label, line, pass index.
+pub type CrdRow = (f64, f64, u8, u32, u32, usize);
+
+/// The identity of pass `index` (1-based) of a CRD file.
+pub fn pass_id(pass: &crd::CrdPass, index: usize) -> PassId {
+    PassId {
+        index,
+        station: pass.station.clone(),
+        object: pass.target.clone(),
+        start: pass.start.clone(),
+    }
 }
 
-/// A CRD LABELS.csv row: epoch, range, station flag, our label, line.
-pub type CrdRow = (f64, f64, u8, u32, u32);
-
-/// The rows of a CRD pass with its labels.
+/// The rows of a CRD pass (the `index`-th of its file) with its labels.
 pub fn crd_rows<'a>(
     pass: &'a crd::CrdPass,
+    index: usize,
     labels: &'a [u32],
 ) -> impl Iterator<Item = CrdRow> + 'a {
     (0..pass.t.len()).map(move |i| {
@@ -104,18 +111,33 @@ pub fn crd_rows<'a>(
             pass.flag[i],
             labels[i],
             pass.line[i],
+            index,
         )
     })
 }
 
-/// LABELS.csv for CRD input: `t,range,station_flag,line,target`, one row per range record.
-/// `-` writes standard output.
-pub fn write_crd_rows(path: &Path, rows: &[CrdRow]) -> Result<()> {
+/// LABELS.csv for CRD input, one row per range record:
+/// `t,range,station_flag,line,target,pass,station,object,start`, the last four the pass's
+/// identity (of `passes`, by index), so that passes of different days never share a time
+/// axis. `-` writes standard output.
+pub fn write_crd_rows(path: &Path, rows: &[CrdRow], passes: &[PassId]) -> Result<()> {
     write_output(path, |w| {
         let io = |e| Error::io(path, e);
-        writeln!(w, "t,range,station_flag,line,target").map_err(io)?;
-        for (t, r, f, l, line) in rows {
-            writeln!(w, "{t:.9},{r:.6},{f},{line},{l}").map_err(io)?;
+        writeln!(
+            w,
+            "t,range,station_flag,line,target,pass,station,object,start"
+        )
+        .map_err(io)?;
+        for (t, r, f, l, line, k) in rows {
+            let Some(id) = passes.iter().find(|p| p.index == *k) else {
+                return Err(Error::file(path, format!("no identity for pass {k}")));
+            };
+            let (station, object, start) = (&id.station, &id.object, &id.start);
+            writeln!(
+                w,
+                "{t:.9},{r:.6},{f},{line},{l},{k},{station},{object},{start}"
+            )
+            .map_err(io)?;
         }
         Ok(())
     })
@@ -136,7 +158,10 @@ fn extract_crd(
         targets: Vec::new(),
     };
     let (mut rows, mut next_id) = (Vec::new(), 1u32);
-    for pass in &file.passes {
+    let ids: Vec<PassId> = (file.passes.iter().enumerate())
+        .map(|(k, p)| pass_id(p, k + 1))
+        .collect();
+    for (pass, id) in file.passes.iter().zip(&ids) {
         let photons = Photons {
             t: pass.t.clone(),
             range: pass.range.clone(),
@@ -145,11 +170,17 @@ fn extract_crd(
         for l in ex.labels.iter_mut().filter(|l| **l != 0) {
             *l += next_id - 1;
         }
-        trajectories
-            .targets
-            .extend(Trajectories::from_tracks(&ex.tracks, next_id).targets);
+        trajectories.targets.extend(
+            (Trajectories::from_tracks(&ex.tracks, next_id)
+                .targets
+                .into_iter())
+            .map(|t| Target {
+                pass: Some(id.clone()),
+                ..t
+            }),
+        );
         next_id += ex.tracks.len() as u32;
-        rows.extend(crd_rows(pass, &ex.labels));
+        rows.extend(crd_rows(pass, id.index, &ex.labels));
         let products = match out.normal_points {
             Some(_) => form(
                 (&pass.t, &pass.range, &ex.labels),
@@ -166,7 +197,7 @@ fn extract_crd(
             products,
         });
     }
-    write_crd_rows(&out.labels, &rows)?;
+    write_crd_rows(&out.labels, &rows, &ids)?;
     if let Some(p) = &out.normal_points {
         write_output(p, |w| {
             if is_csv_name(p) {

@@ -406,7 +406,7 @@ fn batch_streams_every_pass_resumes_and_agrees_with_the_station() {
     }
     let labels = d.join("beaconc_20070511.frd.002.labels.csv");
     let first = std::fs::read(&labels).unwrap();
-    assert!(first.starts_with(b"t,range,station_flag,line,target\n"));
+    assert!(first.starts_with(b"t,range,station_flag,line,target,pass,station,object,start\n"));
     // A rerun skips every complete pass; one whose summary is gone (a run killed before it
     // finished that pass) is redone, to the same bytes.
     assert!(run().contains("24 resumed"));

@@ -163,3 +163,34 @@ fn a_v2_file_gives_v2_normal_points_and_a_table_gives_a_csv() {
     assert!(String::from_utf8_lossy(&out.stderr).contains(".csv"));
     assert!(!bad.exists() && !dir.join("l3.csv").exists());
 }
+
+#[test]
+fn every_output_of_a_crd_file_names_its_pass() {
+    let dir = scratch("pass-id");
+    let frd = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/crd/jason2_20180105.frd");
+    let (labels, traj) = (dir.join("l.csv"), dir.join("t.json"));
+    let out = extract_cli(&frd, &labels, &["--trajectories", traj.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let t = vbspc::io::output::Trajectories::read(&traj).unwrap();
+    // Targets 8 and 9 cover the same seconds of day on different days: their passes say so.
+    let start = |id: u32| {
+        let target = t.targets.iter().find(|x| x.id == id).unwrap();
+        target.pass.clone().unwrap()
+    };
+    let (a, b) = (start(8), start(9));
+    assert_eq!((a.index, b.index), (8, 9));
+    assert_ne!(a.start[..10], b.start[..10], "{a:?} {b:?}");
+    // Each labelled row carries its pass: index, station, object and start.
+    let text = std::fs::read_to_string(&labels).unwrap();
+    let mut rows = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>());
+    let first = rows.next().unwrap();
+    assert_eq!(&first[5..], &["1", "SISL", "jason2", "2017-12-13 03:04:45"]);
+    assert_eq!(rows.last().unwrap()[5], "18");
+}

@@ -225,7 +225,7 @@ fn crd_files_as_peers_and_data_centres_name_and_write_them_are_read() {
         assert_eq!(code, Some(0), "{name}: {err}");
         let labels = std::fs::read_to_string(d.join("x.csv")).unwrap();
         assert!(
-            labels.starts_with("t,range,station_flag,line,target\n"),
+            labels.starts_with("t,range,station_flag,line,target,pass,station,object,start\n"),
             "{name}"
         );
         assert_eq!(labels.lines().count(), 237, "{name}");
@@ -517,7 +517,7 @@ fn crd_flags_are_rewritten_in_place_with_a_backup_or_into_a_folder_and_crd_reads
     let o = stdin_run(&[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let labels = std::fs::read_to_string(d.join("stdin.csv")).unwrap();
-    assert!(labels.starts_with("t,range,station_flag,line,target\n"));
+    assert!(labels.starts_with("t,range,station_flag,line,target,pass,station,object,start\n"));
     assert!(!stdin_run(&["--format", "csv"]).status.success());
     // batch --crd-out: a re-flagged copy of each file in a folder of its own.
     let (code, _, err) = run_in(
