@@ -16,7 +16,8 @@ pub struct BatchArgs {
     /// .crd and .v2c files, any case).
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
-    /// The output folder: NAME.PASS.labels.csv, .traj.json, .summary.json (with the pass
+    /// The output folder: NAME.PASS.labels.csv, .traj.json, .residuals.png (the residuals
+    /// about the pass trend, the normal points marked), .summary.json (with the pass
     /// statistics), and summary.csv (every pass in the folder); settings.json records what
     /// made them.
     #[arg(long, short = 'o', visible_alias = "output")]

@@ -159,6 +159,28 @@ pub fn parse_photons(path: &Path, data: impl Read) -> Result<Photons> {
     Ok(photons)
 }
 
+/// Whether a table's header names `column`.
+pub fn has_column(path: &Path, column: &str) -> Result<bool> {
+    let rows = Rows::new(path, open(path)?, &[])?;
+    Ok(rows.headers().iter().any(|h| h == column))
+}
+
+/// The fields `names` of data row `index` (0 the first after the header).
+pub fn read_row(path: &Path, names: &[&str], index: usize) -> Result<Vec<String>> {
+    let mut rows = Rows::new(path, open(path)?, names)?;
+    let mut record = csv::StringRecord::new();
+    let mut k = 0;
+    while rows.next(&mut record)?.is_some() {
+        if k == index {
+            return Ok((0..names.len())
+                .map(|j| rows.field(&record, j).to_string())
+                .collect());
+        }
+        k += 1;
+    }
+    Err(Error::file(path, format!("has no row {}", index + 1)))
+}
+
 /// Reads a column of target numbers (`truth` of a simulation, `target` of a labelling).
 pub fn read_targets(path: &Path, name: &str) -> Result<Vec<u32>> {
     let mut out = Vec::new();

@@ -308,11 +308,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize> {
 }
 
 /// The suffixes of a pass's own files in a batch folder.
-const PER_PASS: [&str; 6] = [
+const PER_PASS: [&str; 7] = [
     ".labels.csv",
     ".traj.json",
     ".npt",
     ".np.csv",
+    ".residuals.png",
     ".summary.json",
     ".seconds",
 ];
@@ -438,6 +439,21 @@ fn run_pass(
             }
         }
     }
+    let title = match &id {
+        Some(id) => format!(
+            "pass {k}, {} {} {}: residuals",
+            id.station, id.object, id.start
+        ),
+        None => format!("{name}: residuals"),
+    };
+    let axes = crate::plot::Axes {
+        title: &title,
+        x: "t (s of the pass's first day)",
+        y: "range minus the pass trend (m)",
+    };
+    let labelled = (&photons.t[..], &photons.range[..], &ex.labels[..]);
+    let figure = crate::plot::residuals(&axes, labelled, &products)?;
+    crate::plot::write_as(&with_suffix(stem, "residuals.png"), &figure)?;
     let main = products
         .iter()
         .max_by_key(|p| p.stats.kept)

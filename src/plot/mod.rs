@@ -12,6 +12,7 @@ use plotters::prelude::*;
 use crate::error::{Error, Result};
 use crate::extract::track::Track;
 use crate::io::output::write_atomically;
+use crate::products::normal_points::TargetProducts;
 
 const FONT: &[u8] = include_bytes!("../../data/fonts/DejaVuSans.ttf");
 const SIZE: (u32, u32) = (720, 460);
@@ -264,6 +265,66 @@ pub fn photons(
                 ))
                 .map_err(err)?;
         }
+        legend(&mut chart, SeriesLabelPosition::UpperRight)
+    })
+}
+
+/// Points drawn of one kind at most: a dense pass's million returns would only overdraw.
+const MOST_POINTS: usize = 20_000;
+
+/// Every k-th of `idx`, so that at most `MOST_POINTS` remain.
+fn thinned(idx: Vec<usize>) -> impl Iterator<Item = usize> {
+    let step = idx.len().div_ceil(MOST_POINTS).max(1);
+    idx.into_iter().step_by(step)
+}
+
+/// A pass as an SLR analyst looks at it: each return's range minus the pass trend against
+/// time (noise about the main target's trend, spread across the gate; each target's signal
+/// about its own, a band at zero), the normal points marked on it.
+pub fn residuals(
+    axes: &Axes,
+    (t, range, labels): (&[f64], &[f64], &[u32]),
+    products: &[TargetProducts],
+) -> Result<String> {
+    let main = products.iter().max_by_key(|p| p.stats.kept);
+    let about = |i: usize| {
+        let own = products.iter().find(|p| p.target == labels[i]).or(main);
+        own.map_or(0.0, |p| range[i] - p.trend.eval(t[i]))
+    };
+    let res: Vec<f64> = (0..t.len()).map(about).collect();
+    let (t0, t1) = span(t.iter().copied());
+    let (y0, y1) = span(res.iter().copied());
+    svg(|root| {
+        let mut chart = frame(root, axes.title)
+            .build_cartesian_2d(t0..t1, y0..y1)
+            .map_err(err)?;
+        mesh(&mut chart, axes.x, axes.y)?;
+        let grey = RGBColor(170, 170, 170);
+        let noise: Vec<usize> = (0..t.len()).filter(|&i| labels[i] == 0).collect();
+        chart
+            .draw_series(thinned(noise).map(|i| Circle::new((t[i], res[i]), 1, grey.filled())))
+            .map_err(err)?
+            .label("noise")
+            .legend(move |(x, y)| Circle::new((x + 10, y), 3, grey.filled()));
+        for (k, p) in products.iter().enumerate() {
+            let c = colour(k);
+            let own: Vec<usize> = (0..t.len()).filter(|&i| labels[i] == p.target).collect();
+            chart
+                .draw_series(thinned(own).map(|i| Circle::new((t[i], res[i]), 2, c.filled())))
+                .map_err(err)?
+                .label(format!("target {}", p.target))
+                .legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()));
+        }
+        let points = products.iter().flat_map(|p| {
+            p.points
+                .iter()
+                .map(move |n| (n.epoch, n.range - p.trend.eval(n.epoch)))
+        });
+        chart
+            .draw_series(points.map(|q| Cross::new(q, 6, BLACK.stroke_width(2))))
+            .map_err(err)?
+            .label("normal points")
+            .legend(move |(x, y)| Cross::new((x + 10, y), 4, BLACK.stroke_width(2)));
         legend(&mut chart, SeriesLabelPosition::UpperRight)
     })
 }

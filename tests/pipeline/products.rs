@@ -194,3 +194,44 @@ fn every_output_of_a_crd_file_names_its_pass() {
     assert_eq!(&first[5..], &["1", "SISL", "jason2", "2017-12-13 03:04:45"]);
     assert_eq!(rows.last().unwrap()[5], "18");
 }
+
+#[test]
+fn a_pass_of_a_crd_file_is_plotted_as_its_residuals() {
+    let dir = scratch("residuals");
+    let frd = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/crd/beaconc_20070511.frd");
+    let labels = dir.join("l.csv");
+    let out = extract_cli(&frd, &labels, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let fig = dir.join("r.svg");
+    let plot = |extra: &[&str]| {
+        bin()
+            .arg("plot")
+            .arg(&labels)
+            .args(["--residuals", "-o"])
+            .arg(&fig)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = plot(&["--pass", "3"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let svg = std::fs::read_to_string(&fig).unwrap();
+    for text in [
+        "pass 3, MDOL Beacon-C 2007-05-11 23:39:46",
+        "normal points",
+        "range minus the pass trend (m)",
+    ] {
+        assert!(svg.contains(text), "the figure lacks '{text}'");
+    }
+    let out = plot(&["--pass", "4"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("passes 1 to 3"));
+}
