@@ -13,6 +13,7 @@ use vbspc::baselines::hough::cpu::CpuHough;
 use vbspc::baselines::hough::gpu::GpuHough;
 use vbspc::baselines::oc::Prediction;
 use vbspc::config::Config;
+use vbspc::extract::search::Finish;
 use vbspc::gpu::Gpu;
 use vbspc::method::Method;
 use vbspc::sim::scenario::Scenario;
@@ -49,7 +50,13 @@ fn bench(c: &mut Criterion) {
         g.throughput(Throughput::Elements(sim.photons.len() as u64));
         let mut methods = vec![
             ("vbspc cpu", Method::Vbspc(&CpuVote)),
-            ("oc cpu", Method::Oc(&prediction)),
+            (
+                "oc cpu",
+                Method::Oc {
+                    prediction: &prediction,
+                    finish: Finish::Published,
+                },
+            ),
         ];
         if n <= 10_000 {
             methods.push((
@@ -57,6 +64,7 @@ fn bench(c: &mut Criterion) {
                 Method::Hough {
                     memory: 64 << 20,
                     backend: &CpuHough,
+                    finish: Finish::Published,
                 },
             ));
         }
@@ -68,6 +76,7 @@ fn bench(c: &mut Criterion) {
                     Method::Hough {
                         memory: 64 << 20,
                         backend: h,
+                        finish: Finish::Published,
                     },
                 ));
             }

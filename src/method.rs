@@ -7,7 +7,7 @@ use crate::baselines::oc::{extract_oc, Prediction};
 use crate::checksum::fnv1a;
 use crate::config::Config;
 use crate::error::Result;
-use crate::extract::search::extract;
+use crate::extract::search::{extract, Finish};
 use crate::extract::track::Extraction;
 use crate::photons::Photons;
 use crate::vote::spec::VoteBackend;
@@ -15,11 +15,15 @@ use crate::vote::spec::VoteBackend;
 pub enum Method<'a> {
     Vbspc(&'a dyn VoteBackend),
     /// O-C residuals against a prediction.
-    Oc(&'a Prediction),
+    Oc {
+        prediction: &'a Prediction,
+        finish: Finish,
+    },
     /// The parametric Hough transform with an accumulator of at most `memory` bytes.
     Hough {
         memory: u64,
         backend: &'a dyn HoughBackend,
+        finish: Finish,
     },
 }
 
@@ -27,8 +31,12 @@ impl Method<'_> {
     pub fn run(&self, photons: &Photons, cfg: &Config) -> Result<Extraction> {
         match self {
             Method::Vbspc(b) => extract(photons, cfg, *b),
-            Method::Oc(p) => extract_oc(photons, p, cfg),
-            Method::Hough { memory, backend } => extract_hough(photons, cfg, *memory, *backend),
+            Method::Oc { prediction, finish } => extract_oc(photons, prediction, cfg, *finish),
+            Method::Hough {
+                memory,
+                backend,
+                finish,
+            } => extract_hough(photons, cfg, (*memory, *backend), *finish),
         }
     }
 
@@ -38,11 +46,13 @@ impl Method<'_> {
     pub fn settings(&self) -> String {
         match self {
             Method::Vbspc(_) => "vbspc".into(),
-            Method::Oc(p) => {
-                let sum = fnv1a(format!("{p:?}").as_bytes());
-                format!("oc, prediction {sum:016x}")
+            Method::Oc { prediction, finish } => {
+                let sum = fnv1a(format!("{prediction:?}").as_bytes());
+                format!("oc, prediction {sum:016x}{}", refined(*finish))
             }
-            Method::Hough { memory, .. } => format!("hough, memory {memory} B"),
+            Method::Hough { memory, finish, .. } => {
+                format!("hough, memory {memory} B{}", refined(*finish))
+            }
         }
     }
 
@@ -50,8 +60,18 @@ impl Method<'_> {
     pub fn describe(&self) -> String {
         match self {
             Method::Vbspc(b) => format!("vbspc, backend {}", b.name()),
-            Method::Oc(_) => "oc, cpu".into(),
-            Method::Hough { backend, .. } => format!("hough, backend {}", backend.name()),
+            Method::Oc { finish, .. } => format!("oc{}, cpu", refined(*finish)),
+            Method::Hough {
+                backend, finish, ..
+            } => format!("hough{}, backend {}", refined(*finish), backend.name()),
         }
+    }
+}
+
+/// How a baseline's finish reads in its name: nothing as published.
+fn refined(finish: Finish) -> &'static str {
+    match finish {
+        Finish::Published => "",
+        Finish::Refined => " + vbspc back end",
     }
 }

@@ -1,7 +1,7 @@
 //! The O-C (observed minus computed) baseline, in the style of Degnan's SLR2000 and Poisson
 //! filters: residuals against a prediction, a residual histogram per time frame, the photons of
-//! each frame's significant peak taken as signal, then the same growth and fit as VBSPC
-//! (`extract::extract_seeded`).
+//! each frame's significant peak taken as signal and fitted (as published), or handed to the
+//! same growth and fit as VBSPC (`Finish::Refined`, `extract::extract_seeded`).
 //!
 //! A prediction's time bias makes the signal's residual drift; short frames keep the drift
 //! inside one peak, long frames hold more signal. The frame length is therefore not a knob: it
@@ -13,7 +13,7 @@ use std::path::Path;
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::extract::pass::Pass;
-use crate::extract::search::extract_seeded;
+use crate::extract::search::{extract_seeded, Finish};
 use crate::extract::track::Extraction;
 use crate::io::output::Trajectories;
 use crate::io::table;
@@ -97,8 +97,15 @@ impl Prediction {
 }
 
 /// O-C over one pass: at most one target, the predicted one.
-pub fn extract_oc(photons: &Photons, prediction: &Prediction, cfg: &Config) -> Result<Extraction> {
-    extract_seeded(photons, cfg, |pass, w| Ok(seed(pass, prediction, w, cfg)))
+pub fn extract_oc(
+    photons: &Photons,
+    prediction: &Prediction,
+    cfg: &Config,
+    finish: Finish,
+) -> Result<Extraction> {
+    extract_seeded(photons, cfg, finish, |pass, w| {
+        Ok(seed(pass, prediction, w, cfg))
+    })
 }
 
 /// The photons of the significant residual peaks at the best frame length, as one seed.

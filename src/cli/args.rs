@@ -10,6 +10,7 @@ use vbspc::baselines::hough::spec::HoughBackend;
 use vbspc::baselines::oc::Prediction;
 use vbspc::config::Config;
 use vbspc::error::{Error, Result};
+use vbspc::extract::search::Finish;
 use vbspc::method::Method;
 use vbspc::sim::scenario::Scenario;
 use vbspc::vote::spec::VoteBackend;
@@ -32,6 +33,10 @@ pub struct RunArgs {
     /// For --method hough: the accumulator's memory budget (MiB); it sets the grid resolution.
     #[arg(long, default_value_t = 64.0)]
     hough_memory: f64,
+    /// For --method oc and hough: hand the baseline's candidates to VBSPC's growth,
+    /// significance test, polish and labels, instead of taking their photons as the paper does.
+    #[arg(long)]
+    refine: bool,
     /// Detector single-shot precision (m): the vote tolerance.
     #[arg(long, default_value_t = Config::default().jitter)]
     jitter: f64,
@@ -87,6 +92,11 @@ impl RunArgs {
             hough: None,
             prediction: None,
             memory: mib(self.hough_memory, "hough-memory")?,
+            finish: if self.refine {
+                Finish::Refined
+            } else {
+                Finish::Published
+            },
         };
         match self.method {
             MethodName::Vbspc => tools.vote = Some(backend::select(choice, adapter, notice)?),
@@ -120,6 +130,7 @@ pub struct Tools {
     hough: Option<Box<dyn HoughBackend>>,
     prediction: Option<Prediction>,
     memory: u64,
+    finish: Finish,
 }
 
 impl Tools {
@@ -129,8 +140,12 @@ impl Tools {
             (_, Some(h), _) => Method::Hough {
                 memory: self.memory,
                 backend: h.as_ref(),
+                finish: self.finish,
             },
-            (_, _, Some(p)) => Method::Oc(p),
+            (_, _, Some(p)) => Method::Oc {
+                prediction: p,
+                finish: self.finish,
+            },
             _ => unreachable!("RunArgs::tools sets one"),
         }
     }

@@ -16,6 +16,7 @@ use crate::extract::track_before_detect::grid::MAX_CELLS;
 use crate::extract::track_before_detect::nulls::Nulls;
 use crate::extract::track_before_detect::search::{dense, search, Search};
 use crate::extract::window::{vote, Window};
+use crate::fit::{fit_bic, Model, Piecewise, Segment};
 use crate::photons::Photons;
 use crate::vote::spec::VoteBackend;
 
@@ -54,12 +55,23 @@ fn prepare(photons: &Photons, cfg: &Config) -> Result<Option<Pass>> {
     Pass::new(photons).map(Some)
 }
 
-/// Another method's seeds (`oc`, `hough`) through the same growth, fit, test and labels as
-/// VBSPC's, so that the methods differ only in how they find their candidates. `seeder` gets
-/// the pass and the growth window (the first VBSPC window) and returns seeds strongest first.
+/// How a baseline's candidates become targets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Finish {
+    /// As the paper describes the baseline: a candidate's photons are the target's signal,
+    /// fitted by least squares (one range polynomial, degree by BIC up to `max_degree`).
+    Published,
+    /// Through VBSPC's own growth, significance test, polish and labels, so that the methods
+    /// differ only in how they find their candidates.
+    Refined,
+}
+
+/// Another method's seeds (`oc`, `hough`), finished as `finish` says. `seeder` gets the pass
+/// and the growth window (the first VBSPC window) and returns seeds strongest first.
 pub(crate) fn extract_seeded(
     photons: &Photons,
     cfg: &Config,
+    finish: Finish,
     seeder: impl FnOnce(&Pass, f64) -> Result<Vec<Vec<usize>>>,
 ) -> Result<Extraction> {
     let clock = Instant::now();
@@ -75,6 +87,16 @@ pub(crate) fn extract_seeded(
     let seeds = seeder(&pass, w)?;
     timings.push(("seeds", clock.elapsed().as_secs_f64()));
     let clock = Instant::now();
+    if finish == Finish::Published {
+        let (labels, tracks) = as_published(&pass, seeds, photons.len(), cfg);
+        timings.push(("fit", clock.elapsed().as_secs_f64()));
+        return Ok(Extraction {
+            labels,
+            tracks,
+            timings,
+            ..Default::default()
+        });
+    }
     let mut found = Vec::new();
     adopt(&pass, seeds, w, cfg, &mut found, None);
     timings.push(("cluster+fit", clock.elapsed().as_secs_f64()));
@@ -85,6 +107,54 @@ pub(crate) fn extract_seeded(
         timings,
         ..Default::default()
     })
+}
+
+/// Each seed's photons (those no earlier seed took) as a target, fitted by least squares: a
+/// baseline as published, with no test of its own beyond the one that made the seed.
+fn as_published(
+    pass: &Pass,
+    seeds: Vec<Vec<usize>>,
+    n: usize,
+    cfg: &Config,
+) -> (Vec<u32>, Vec<Track>) {
+    let mut labels = vec![0u32; n];
+    let mut tracks = Vec::new();
+    for mut seed in seeds {
+        if tracks.len() == cfg.max_targets {
+            break;
+        }
+        seed.retain(|&i| labels[pass.idx[i] as usize] == 0);
+        seed.sort_unstable();
+        let t: Vec<f64> = seed.iter().map(|&i| pass.t[i]).collect();
+        let r: Vec<f64> = seed.iter().map(|&i| pass.r[i]).collect();
+        let Some(fit) = fit_bic(&t, &r, None, Model::upto(cfg.max_degree)) else {
+            continue;
+        };
+        let k = tracks.len() as u32 + 1;
+        for &i in &seed {
+            labels[pass.idx[i] as usize] = k;
+        }
+        let (a, b) = (t[0], t[t.len() - 1]);
+        let sigma = (fit.rss / fit.n as f64).sqrt();
+        // The band its photons span about the fit.
+        let band = (t.iter().zip(&r))
+            .map(|(&ti, &x)| (x - fit.poly.eval(ti)).abs())
+            .fold(0.0, f64::max);
+        tracks.push(Track {
+            fit: Piecewise {
+                segments: vec![Segment {
+                    t_start: a,
+                    t_end: b,
+                    fit,
+                }],
+            },
+            photons: seed.len(),
+            sigma,
+            rate: seed.len() as f64 / pass.pulses_in(a, b),
+            band,
+        });
+    }
+    (labels, tracks)
 }
 
 /// VBSPC over all photons of one pass. Where it finds nothing and the pass is mostly one

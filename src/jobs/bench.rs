@@ -11,6 +11,7 @@ use crate::baselines::oc::Prediction;
 use crate::config::Config;
 use crate::error::Result;
 use crate::extract::search::extract;
+use crate::extract::search::Finish;
 use crate::gpu::Gpu;
 use crate::jobs::progress;
 use crate::method::Method;
@@ -70,12 +71,19 @@ pub fn methods(runs: usize, gpu: Option<&Gpu>, memory: u64) -> Result<Vec<Method
         let prediction = Prediction::sampled(t0, t1, |t| sc.prediction(t).unwrap_or(0.0));
         let mut list: Vec<(String, Method)> = vec![
             ("VBSPC (cpu)".into(), Method::Vbspc(&CpuVote)),
-            ("O-C (cpu)".into(), Method::Oc(&prediction)),
+            (
+                "O-C (cpu)".into(),
+                Method::Oc {
+                    prediction: &prediction,
+                    finish: Finish::Published,
+                },
+            ),
             (
                 "Hough (cpu)".into(),
                 Method::Hough {
                     memory,
                     backend: &CpuHough,
+                    finish: Finish::Published,
                 },
             ),
         ];
@@ -86,6 +94,7 @@ pub fn methods(runs: usize, gpu: Option<&Gpu>, memory: u64) -> Result<Vec<Method
                 Method::Hough {
                     memory,
                     backend: h as &dyn HoughBackend,
+                    finish: Finish::Published,
                 },
             ));
         }

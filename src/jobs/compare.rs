@@ -1,5 +1,7 @@
-//! `vbspc compare`: O-C, Hough and VBSPC (each backend) on the same simulated passes, beside
-//! the row the paper published for each in its Table 1 (Recall, Accuracy, Precision, Time).
+//! `vbspc compare`: O-C, Hough (at each grid size asked for) and VBSPC, on each backend, on the
+//! same simulated passes, beside the row the paper published for each in its Table 1 (Recall,
+//! Accuracy, Precision, Time). The baselines run as the paper describes them; with `refine`
+//! also through VBSPC's back end, so the user sees what that adds.
 
 use std::time::Instant;
 
@@ -9,6 +11,7 @@ use crate::baselines::hough::spec::HoughBackend;
 use crate::baselines::oc::Prediction;
 use crate::config::Config;
 use crate::error::Result;
+use crate::extract::search::Finish;
 use crate::gpu::Gpu;
 use crate::jobs::progress;
 use crate::method::Method;
@@ -52,16 +55,18 @@ pub struct Setup {
     pub runs: usize,
     /// The O-C prediction's time bias (s): predictions are never exact.
     pub bias: f64,
-    /// The Hough accumulator's budget (bytes).
-    pub memory: u64,
+    /// The Hough accumulator's budgets (bytes), a row each: the grid's resolution.
+    pub memories: Vec<u64>,
     /// The GPU rows run here; `None`: CPU rows only.
     pub gpu: Option<Gpu>,
+    /// Also the baselines through VBSPC's back end.
+    pub refine: bool,
 }
 
 /// A method of the comparison, before its prediction (O-C's differs per run) is known.
 enum Runner<'a> {
-    Oc,
-    Hough(&'a dyn HoughBackend),
+    Oc(Finish),
+    Hough(&'a dyn HoughBackend, u64, Finish),
     Vbspc(&'a dyn VoteBackend),
 }
 
@@ -76,16 +81,29 @@ pub fn compare(sc: &Scenario, cfg: &Config, setup: &Setup) -> Result<Comparison>
         ..sc.clone()
     };
     let cpu_hough = CpuHough;
-    let mut methods: Vec<(&str, usize, Runner)> = vec![
-        ("O-C (cpu)", 0, Runner::Oc),
-        ("Hough (cpu)", 1, Runner::Hough(&cpu_hough)),
-    ];
-    if let Some((_, h)) = &gpus {
-        methods.push(("Hough (gpu)", 1, Runner::Hough(h)));
+    let mut houghs: Vec<(&str, &dyn HoughBackend)> = vec![("cpu", &cpu_hough)];
+    let mut votes: Vec<(&str, &dyn VoteBackend)> = vec![("cpu", &CpuVote)];
+    if let Some((v, h)) = &gpus {
+        houghs.push(("gpu", h));
+        votes.push(("gpu", v));
     }
-    methods.push(("VBSPC (cpu)", 2, Runner::Vbspc(&CpuVote)));
-    if let Some((v, _)) = &gpus {
-        methods.push(("VBSPC (gpu)", 2, Runner::Vbspc(v)));
+    let mib = |m: u64| m as f64 / (1u64 << 20) as f64;
+    let mut finishes = vec![(Finish::Published, "")];
+    if setup.refine {
+        finishes.push((Finish::Refined, " + VBSPC back end"));
+    }
+    let mut methods: Vec<(String, usize, Runner)> = Vec::new();
+    for &(finish, suffix) in &finishes {
+        methods.push((format!("O-C{suffix} (cpu)"), 0, Runner::Oc(finish)));
+        for &m in &setup.memories {
+            for &(name, b) in &houghs {
+                let row = format!("Hough {:.0} MiB{suffix} ({name})", mib(m));
+                methods.push((row, 1, Runner::Hough(b, m, finish)));
+            }
+        }
+    }
+    for (name, b) in votes {
+        methods.push((format!("VBSPC ({name})"), 2, Runner::Vbspc(b)));
     }
     // Per method: recall, accuracy, precision, f1, ms of every run.
     let mut runs: Vec<Vec<[f64; 5]>> = vec![Vec::new(); methods.len()];
@@ -104,10 +122,14 @@ pub fn compare(sc: &Scenario, cfg: &Config, setup: &Setup) -> Result<Comparison>
         let prediction = Prediction::sampled(t0, t1, |t| biased.prediction(t).unwrap_or(0.0));
         for (m, (_, _, runner)) in methods.iter().enumerate() {
             let method = match runner {
-                Runner::Oc => Method::Oc(&prediction),
-                Runner::Hough(b) => Method::Hough {
-                    memory: setup.memory,
+                Runner::Oc(finish) => Method::Oc {
+                    prediction: &prediction,
+                    finish: *finish,
+                },
+                Runner::Hough(b, memory, finish) => Method::Hough {
+                    memory: *memory,
                     backend: *b,
+                    finish: *finish,
                 },
                 Runner::Vbspc(b) => Method::Vbspc(*b),
             };
@@ -145,7 +167,7 @@ pub fn compare(sc: &Scenario, cfg: &Config, setup: &Setup) -> Result<Comparison>
             let f1 = mean(3);
             let sd = (r.iter().map(|v| (v[3] - f1).powi(2)).sum::<f64>() / n).sqrt();
             Row {
-                method: name.to_string(),
+                method: name.clone(),
                 recall: mean(0),
                 accuracy: mean(1),
                 precision: mean(2),
@@ -163,7 +185,7 @@ impl Comparison {
     /// The table for a terminal.
     pub fn table(&self) -> String {
         let mut s = format!(
-            "{:<13} {:>7} {:>8} {:>9} {:>6} {:>6} {:>9}   | paper: {:>6} {:>8} {:>9} {:>7}\n",
+            "{:<34} {:>7} {:>8} {:>9} {:>6} {:>6} {:>9}   | paper: {:>6} {:>8} {:>9} {:>7}\n",
             "method",
             "recall",
             "accuracy",
@@ -178,7 +200,7 @@ impl Comparison {
         );
         for r in &self.rows {
             s += &format!(
-                "{:<13} {:>7.3} {:>8.3} {:>9.3} {:>6.3} {:>6.3} {:>9.1}   |        {:>6.2} {:>8.2} {:>9.2} {:>7.0}\n",
+                "{:<34} {:>7.3} {:>8.3} {:>9.3} {:>6.3} {:>6.3} {:>9.1}   |        {:>6.2} {:>8.2} {:>9.2} {:>7.0}\n",
                 r.method, r.recall, r.accuracy, r.precision, r.f1, r.f1_sd, r.ms, r.paper[0],
                 r.paper[1], r.paper[2], r.paper[3]
             );
@@ -187,6 +209,23 @@ impl Comparison {
             s += &format!("note: {n}\n");
         }
         s
+    }
+
+    /// The rows as the methods figure draws them; the paper's F1 from its recall and
+    /// precision.
+    pub fn results(&self) -> Vec<crate::plot::MethodResult> {
+        (self.rows.iter())
+            .map(|r| {
+                let [recall, _, precision, ms] = r.paper;
+                crate::plot::MethodResult {
+                    name: r.method.clone(),
+                    f1: r.f1,
+                    f1_sd: r.f1_sd,
+                    ms: r.ms,
+                    paper: Some((2.0 * recall * precision / (recall + precision), ms)),
+                }
+            })
+            .collect()
     }
 
     /// The same as CSV, one row per method.

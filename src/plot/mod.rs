@@ -192,6 +192,114 @@ pub fn loglog(axes: &Axes, points: &[(f64, f64)], slope: f64) -> Result<String> 
     })
 }
 
+/// One method's result for [`methods`]: F1 and its spread over the runs, mean time (ms), and
+/// the paper's F1 and time where it published them.
+pub struct MethodResult {
+    pub name: String,
+    pub f1: f64,
+    pub f1_sd: f64,
+    pub ms: f64,
+    pub paper: Option<(f64, f64)>,
+}
+
+/// Methods side by side, a row each: F1 with +-1 sd (left) and time on a log scale (right),
+/// the paper's values as open diamonds.
+pub fn methods(title: &str, rows: &[MethodResult]) -> Result<String> {
+    let n = rows.len().max(1);
+    let names: Vec<String> = rows.iter().map(|r| r.name.clone()).collect();
+    // The first method at the top.
+    let at = |k: usize| (n - 1 - k) as f64;
+    let label = move |y: &f64| {
+        let k = y.round();
+        if (y - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < n {
+            names.get(n - 1 - k as usize).cloned().unwrap_or_default()
+        } else {
+            String::new()
+        }
+    };
+    let times = rows
+        .iter()
+        .flat_map(|r| std::iter::once(r.ms).chain(r.paper.map(|p| p.1)));
+    let (t_lo, t_hi) = span(times.map(|v| v.max(1e-3)));
+    // Whole decades, with room past the slowest mark.
+    let (t_lo, t_hi) = (
+        10f64.powf(t_lo.log10().floor()),
+        10f64.powf((1.5 * t_hi).log10().ceil().max(t_lo.log10().floor() + 1.0)),
+    );
+    let y_range = -0.5..(n as f64 - 0.5);
+    svg(|root| {
+        let root = root.titled(title, ("sans-serif", 18)).map_err(err)?;
+        let (left, right) = root.split_horizontally(SIZE.0 * 3 / 5);
+        let paper = RGBColor(214, 39, 40);
+        let mut f1 = ChartBuilder::on(&left)
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(190)
+            .build_cartesian_2d(0.0..1.0, y_range.clone())
+            .map_err(err)?;
+        f1.configure_mesh()
+            .light_line_style(WHITE)
+            .y_labels(n)
+            .y_label_formatter(&label)
+            .x_desc("F1 (mean, +-1 sd over the runs)")
+            .draw()
+            .map_err(err)?;
+        for (k, r) in rows.iter().enumerate() {
+            let y = at(k);
+            let (a, b) = ((r.f1 - r.f1_sd).max(0.0), (r.f1 + r.f1_sd).min(1.0));
+            f1.draw_series(std::iter::once(PathElement::new(
+                vec![(a, y), (b, y)],
+                colour(0).stroke_width(2),
+            )))
+            .map_err(err)?;
+            f1.draw_series(std::iter::once(Circle::new(
+                (r.f1, y),
+                5,
+                colour(0).filled(),
+            )))
+            .map_err(err)?;
+            if let Some((pf1, _)) = r.paper {
+                f1.draw_series(std::iter::once(TriangleMarker::new((pf1, y), 6, paper)))
+                    .map_err(err)?;
+            }
+        }
+        let mut time = ChartBuilder::on(&right)
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(10)
+            .build_cartesian_2d((t_lo..t_hi).log_scale(), y_range)
+            .map_err(err)?;
+        time.configure_mesh()
+            .light_line_style(WHITE)
+            .y_labels(0)
+            .x_label_formatter(&|x| format!("{x:.0e}"))
+            .x_desc("time per pass (ms, log scale)")
+            .draw()
+            .map_err(err)?;
+        for (k, r) in rows.iter().enumerate() {
+            let y = at(k);
+            time.draw_series(std::iter::once(Circle::new(
+                (r.ms.max(t_lo), y),
+                5,
+                colour(0).filled(),
+            )))
+            .map_err(err)?;
+            if let Some((_, pms)) = r.paper {
+                time.draw_series(std::iter::once(TriangleMarker::new((pms, y), 6, paper)))
+                    .map_err(err)?;
+            }
+        }
+        // The key, below the panels, off the data.
+        root.draw(&Text::new(
+            "filled circles: this run; red triangles: the paper's Table 1",
+            (20, SIZE.1 as i32 - 36),
+            ("sans-serif", 13),
+        ))
+        .map_err(err)?;
+        Ok(())
+    })
+}
+
 /// A fitted trajectory, sampled.
 pub struct Curve {
     pub t: Vec<f64>,

@@ -9,7 +9,7 @@ use vbspc::baselines::hough::gpu::GpuHough;
 use vbspc::baselines::hough::spec::{HoughBackend, HoughParams};
 use vbspc::baselines::oc::{extract_oc, Prediction};
 use vbspc::config::Config;
-use vbspc::extract::search::extract;
+use vbspc::extract::search::{extract, Finish};
 use vbspc::photons::Photons;
 use vbspc::score::classify;
 use vbspc::sim::scenario::{GateMode, Scenario};

@@ -106,6 +106,23 @@ fn auto_votes_on_the_cpu_where_the_adapter_found_renders_in_software() {
 
 #[test]
 #[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
+fn hough_on_the_gpu_labels_as_on_the_cpu_published_and_refined() {
+    let gpu = gpu();
+    let hough = GpuHough::on(gpu.gpu().clone()).unwrap();
+    let sim = simulate(&Scenario::preset("table1").unwrap());
+    let cfg = Config::default();
+    for finish in [Finish::Published, Finish::Refined] {
+        let on = |b: &dyn HoughBackend| {
+            extract_hough(&sim.photons, &cfg, (8 << 20, b), finish)
+                .unwrap()
+                .labels
+        };
+        assert_eq!(on(&CpuHough), on(&hough), "{finish:?}");
+    }
+}
+
+#[test]
+#[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
 fn gpu_hough_accumulator_equals_cpu_accumulator() {
     let gpu = gpu();
     let hough = GpuHough::on(gpu.gpu().clone()).unwrap();

@@ -1,7 +1,8 @@
 //! The full parametric Hough transform baseline (as in Tong et al. 2016): every photon votes for
 //! all parabolas `y = c + b u + a u^2` through it, in a 3-D accumulator over `(a, b, c)`; the
-//! strongest cell, if more than chance, gives a trajectory, and the photons near it seed the same
-//! growth and fit as VBSPC (`extract::extract_seeded`). Its photons are then taken out and the
+//! strongest cell, if more than chance, gives a trajectory, and the photons in its cell's band
+//! are the target's signal, fitted (as published), or seed the same growth and fit as VBSPC
+//! (`Finish::Refined`, `extract::extract_seeded`). Its photons are then taken out and the
 //! accumulator rebuilt for the next target. `u = (t - t_mid) / t_half` runs over `[-1, 1]` on
 //! the pass and `y` is the gate-detrended range of `pass::Pass`.
 //!
@@ -23,7 +24,7 @@ use crate::baselines::hough::spec::{HoughBackend, HoughParams};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::extract::pass::Pass;
-use crate::extract::search::extract_seeded;
+use crate::extract::search::{extract_seeded, Finish};
 use crate::extract::track::Extraction;
 use crate::photons::Photons;
 use crate::stats::ln_poisson_tail;
@@ -67,11 +68,11 @@ fn grid(pass: &Pass, cfg: &Config, memory: u64) -> Result<(HoughParams, f64, f64
 pub fn extract_hough(
     photons: &Photons,
     cfg: &Config,
-    memory: u64,
-    backend: &dyn HoughBackend,
+    (memory, backend): (u64, &dyn HoughBackend),
+    finish: Finish,
 ) -> Result<Extraction> {
     let mut note = String::new();
-    let mut ex = extract_seeded(photons, cfg, |pass, _| {
+    let mut ex = extract_seeded(photons, cfg, finish, |pass, _| {
         let (p, q, res) = grid(pass, cfg, memory)?;
         note = format!(
             "Hough grid {} x {} x {} cells (a, b, c) at {:.3} m, {:.1} MiB, on {}",
