@@ -101,6 +101,42 @@ pub fn classify(truth: &[u32], labels: &[u32]) -> Score {
     s
 }
 
+/// The oracle's F1: photons labelled signal where they lie within a band of the nearest true
+/// trajectory (`targets` the true polynomials about `t0`), at the band (0.5 to 6 jitters) that
+/// scores best. No method that does not know the truth can do better on the same photons;
+/// below 1 where noise falls inside the band or signal outside it.
+pub fn oracle_f1(
+    photons: &Photons,
+    truth: &[u32],
+    targets: &[Vec<f64>],
+    t0: f64,
+    jitter: f64,
+) -> f64 {
+    if targets.is_empty() {
+        return f64::NAN;
+    }
+    let dist: Vec<f64> = (0..photons.len())
+        .map(|i| {
+            (targets.iter())
+                .map(|c| (photons.range[i] - horner(c, photons.t[i] - t0)).abs())
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    (5..=60)
+        .map(|k10| {
+            let band = jitter * k10 as f64 / 10.0;
+            let labels: Vec<u32> = dist.iter().map(|&d| u32::from(d <= band)).collect();
+            let signal: Vec<u32> = truth.iter().map(|&k| u32::from(k != 0)).collect();
+            let s = classify(&signal, &labels);
+            if s.f1.is_nan() {
+                0.0
+            } else {
+                s.f1
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
 /// Adds trajectory errors: for each true target, our target sharing most of its photons.
 pub fn with_trajectories(
     mut s: Score,
@@ -165,6 +201,19 @@ pub fn with_trajectories(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_oracle_takes_the_band_that_scores_best() {
+        // A line r = t; signal within 0.01 of it, noise at 0.015 and far away.
+        let photons = Photons {
+            t: vec![0.0, 1.0, 2.0, 3.0, 4.0],
+            range: vec![0.0, 1.01, 2.0, 3.015, 9.0],
+        };
+        let f1 = oracle_f1(&photons, &[1, 1, 1, 0, 0], &[vec![0.0, 1.0]], 0.0, 0.01);
+        assert_eq!(f1, 1.0);
+        let f1 = oracle_f1(&photons, &[1, 1, 1, 1, 0], &[vec![0.0, 1.0]], 0.0, 0.001);
+        assert!((f1 - 2.0 * 2.0 / 6.0).abs() < 1e-12, "{f1}");
+    }
 
     #[test]
     fn counts_and_ratios() {

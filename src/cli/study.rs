@@ -32,6 +32,12 @@ pub struct StudyArgs {
     /// Prefer the GPU adapter whose name contains this (case-insensitive).
     #[arg(long)]
     adapter: Option<String>,
+    /// Runs a point, instead of the spec's.
+    #[arg(long)]
+    runs: Option<usize>,
+    /// Points of the first sweep, resampled over its span (log-spaced over a decade or more).
+    #[arg(long)]
+    points: Option<usize>,
 }
 
 pub fn run(args: StudyArgs) -> Result<()> {
@@ -42,6 +48,8 @@ pub fn run(args: StudyArgs) -> Result<()> {
         shard,
         backend,
         adapter,
+        runs,
+        points,
     } = args;
     let (text, path) = match (&spec, &builtin) {
         (Some(p), None) => (
@@ -54,6 +62,11 @@ pub fn run(args: StudyArgs) -> Result<()> {
                 "study needs a SPEC.toml or --builtin NAME, not both",
             ))
         }
+    };
+    let text = if runs.is_some() || points.is_some() {
+        study::Spec::resized(&text, runs, points).map_err(|m| Error::file(&path, m).as_usage())?
+    } else {
+        text
     };
     let s = study::Spec::parse(&path, &text)?;
     let shard = study::Shard::parse(&shard).map_err(Error::usage)?;

@@ -14,6 +14,8 @@ use crate::extract::track::Track;
 use crate::io::output::write_atomically;
 use crate::products::normal_points::TargetProducts;
 
+pub mod study;
+
 const FONT: &[u8] = include_bytes!("../../data/fonts/DejaVuSans.ttf");
 const SIZE: (u32, u32) = (720, 460);
 
@@ -32,14 +34,22 @@ pub struct Axes<'a> {
     pub y: &'a str,
 }
 
+/// Twelve colours told apart at a glance (the Tableau and Paul Tol qualitative palettes), so
+/// that no two of up to twelve targets or series share one.
 fn colour(k: usize) -> RGBColor {
-    const C: [RGBColor; 6] = [
+    const C: [RGBColor; 12] = [
         RGBColor(31, 119, 180),
         RGBColor(255, 127, 14),
         RGBColor(44, 160, 44),
         RGBColor(214, 39, 40),
         RGBColor(148, 103, 189),
         RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+        RGBColor(188, 189, 34),
+        RGBColor(23, 190, 207),
+        RGBColor(0, 0, 128),
+        RGBColor(170, 110, 0),
     ];
     C[k % C.len()]
 }

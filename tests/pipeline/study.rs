@@ -39,14 +39,8 @@ fn a_sharded_study_merges_to_the_unsharded_bytes_and_resumes() {
     args.extend(["--out".into(), merged.display().to_string()]);
     assert!(bin().args(&args).status().unwrap().success());
     let read = |dir: &Path, name: &str| std::fs::read(dir.join(name)).unwrap();
-    for name in [
-        "runs.csv",
-        "summary.csv",
-        "summary.svg",
-        "summary.png",
-        "example.svg",
-        "example.png",
-    ] {
+    // Every file but the wall times (times.csv, and the summary figure that draws them).
+    for name in ["runs.csv", "summary.csv", "example.svg", "example.png"] {
         assert_eq!(
             read(&whole, name),
             read(&merged, name),
@@ -55,10 +49,14 @@ fn a_sharded_study_merges_to_the_unsharded_bytes_and_resumes() {
     }
     // The figures: SVG with the series named, PNG that decodes at the figure's size.
     let svg = String::from_utf8(read(&whole, "summary.svg")).unwrap();
-    assert!(
-        svg.contains("F1, ps = 0.1") && svg.contains("F1, ps = 0.2"),
-        "{svg}"
-    );
+    for series in [
+        "F1, ps = 0.1",
+        "F1, ps = 0.2",
+        "oracle F1, ps = 0.1",
+        "wall time, ps = 0.2",
+    ] {
+        assert!(svg.contains(series), "the figure lacks {series}");
+    }
     assert!(String::from_utf8(read(&whole, "example.svg"))
         .unwrap()
         .contains("target 1"));
@@ -77,7 +75,9 @@ fn a_sharded_study_merges_to_the_unsharded_bytes_and_resumes() {
     }
     let runs = String::from_utf8(read(&whole, "runs.csv")).unwrap();
     assert_eq!(runs.lines().count(), 1 + 4 * 3);
-    assert!(runs.starts_with("point,window,ps,run,seed,photons,recall,precision,accuracy,f1\n"));
+    assert!(runs.starts_with(
+        "point,window,ps,run,seed,photons,recall,precision,accuracy,f1,oracle_f1,window,pairs\n"
+    ));
     // A part lost to a kill is run again, to the same bytes; complete ones are skipped.
     let before = read(&whole, "runs.csv");
     std::fs::remove_file(whole.join("parts/p0002-s0of1.csv")).unwrap();
@@ -118,8 +118,70 @@ fn a_study_on_the_gpu_writes_the_cpu_study_bytes() {
         out
     };
     let (cpu, on_gpu) = (run("cpu", "cpu"), run("gpu", "gpu"));
-    for name in ["runs.csv", "summary.csv", "summary.png"] {
+    for name in ["runs.csv", "summary.csv", "example.png"] {
         let read = |dir: &Path| std::fs::read(dir.join(name)).unwrap();
         assert_eq!(read(&cpu), read(&on_gpu), "{name} differs on the GPU");
     }
+}
+
+/// The accuracy-vs-T figure has what it claims: scores against T on a log axis with the
+/// oracle's ceiling, the adaptive default at its chosen T, the paper's statement, and the work,
+/// which rises with T; `--runs` and `--points` resize the spec.
+#[test]
+fn a_window_study_shows_the_adaptive_default_the_oracle_and_the_paper() {
+    let d = scratch("study-fig8a");
+    let out = d.join("out");
+    let o = bin()
+        .args([
+            "study",
+            "--builtin",
+            "fig8a",
+            "--runs",
+            "2",
+            "--points",
+            "3",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let spec = std::fs::read_to_string(out.join("spec.toml")).unwrap();
+    assert!(
+        spec.contains("runs = 2") && spec.contains("values = [0.02, 0.32, 5.12, \"adaptive\"]"),
+        "{spec}"
+    );
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = summary
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 4);
+    assert_eq!(rows[3][1], "adaptive");
+    let pairs: Vec<f64> = rows[..3]
+        .iter()
+        .map(|r| r[r.len() - 1].parse().unwrap())
+        .collect();
+    assert!(
+        pairs.windows(2).all(|w| w[0] < w[1]),
+        "the work does not rise with T: {pairs:?}"
+    );
+    let svg = std::fs::read_to_string(out.join("summary.svg")).unwrap();
+    for text in [
+        "window (s)",
+        "oracle F1",
+        "adaptive default",
+        "paper: recall",
+        "wall time",
+        "ms a run",
+    ] {
+        assert!(svg.contains(text), "the figure lacks '{text}'");
+    }
+    let bad = bin()
+        .args(["study", "--builtin", "fig8a", "--points", "1", "--out"])
+        .arg(d.join("bad"))
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
 }
