@@ -144,7 +144,8 @@ pub fn compare(sc: &Scenario, cfg: &Config, setup: &Setup) -> Result<Comparison>
             }
         }
     }
-    notes.dedup();
+    let mut seen = std::collections::HashSet::new();
+    notes.retain(|n| seen.insert(n.clone()));
     notes.push(format!(
         "O-C predictions carry a time bias of {} s; means over {} runs (seeds {} to {})",
         setup.bias,
