@@ -5,7 +5,6 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -99,65 +98,90 @@ fn frame<'a, 'b>(
     b
 }
 
-/// Bold grid lines only, and the axes' names.
-fn mesh<X, Y>(chart: &mut Chart<X, Y>, x: &str, y: &str) -> std::result::Result<(), String>
-where
-    X: Ranged + ValueFormatter<X::ValueType>,
-    Y: Ranged + ValueFormatter<Y::ValueType>,
-{
+/// How a key entry shows its series.
+#[derive(Clone, Copy)]
+enum Sample {
+    Line,
+    Dashed,
+    Dot,
+    Triangle,
+    Cross,
+}
+
+/// The key, in its own area beside the data: each entry's sample and name down the left,
+/// long names wrapped at words.
+fn key(
+    area: &DrawingArea<SVGBackend, Shift>,
+    entries: &[(RGBColor, Sample, &str)],
+) -> std::result::Result<(), String> {
+    let style = ("sans-serif", 12).into_font();
+    let mut y = 20;
+    for &(c, sample, name) in entries {
+        match sample {
+            Sample::Line => area.draw(&PathElement::new(vec![(6, y), (26, y)], c.stroke_width(2))),
+            Sample::Dashed => area
+                .draw(&PathElement::new(vec![(6, y), (12, y)], c.stroke_width(1)))
+                .and_then(|_| {
+                    area.draw(&PathElement::new(vec![(18, y), (26, y)], c.stroke_width(1)))
+                }),
+            Sample::Dot => area.draw(&Circle::new((16, y), 3, c.filled())),
+            Sample::Triangle => area.draw(&TriangleMarker::new((16, y), 6, c.filled())),
+            Sample::Cross => area.draw(&Cross::new((16, y), 5, c.stroke_width(2))),
+        }
+        .map_err(err)?;
+        let mut line = String::new();
+        for word in name.split(' ') {
+            if !line.is_empty() && line.len() + word.len() > 30 {
+                area.draw(&Text::new(line.clone(), (32, y - 6), style.clone()))
+                    .map_err(err)?;
+                y += 15;
+                line.clear();
+            }
+            if !line.is_empty() {
+                line.push(' ');
+            }
+            line.push_str(word);
+        }
+        area.draw(&Text::new(line, (32, y - 6), style.clone()))
+            .map_err(err)?;
+        y += 22;
+    }
+    Ok(())
+}
+
+type Area<'b> = DrawingArea<SVGBackend<'b>, Shift>;
+
+/// Under the title across the figure, the plotting area and, at its right, the key's.
+fn with_key<'b>(root: &Area<'b>, title: &str) -> std::result::Result<(Area<'b>, Area<'b>), String> {
+    let root = root.titled(title, ("sans-serif", 17)).map_err(err)?;
+    Ok(root.split_horizontally(SIZE.0 * 74 / 100))
+}
+
+/// A plotting area's frame without a title (`with_key` gives it), room for long tick labels.
+fn framed<'a, 'b>(area: &'a Area<'b>) -> ChartBuilder<'a, 'b, SVGBackend<'b>> {
+    let mut b = ChartBuilder::on(area);
+    b.margin(12).x_label_area_size(40).y_label_area_size(80);
+    b
+}
+
+/// Both axes' ticks written with the digits that tell them apart, and the axes' names.
+fn mesh_f64(
+    chart: &mut Chart<
+        plotters::coord::types::RangedCoordf64,
+        plotters::coord::types::RangedCoordf64,
+    >,
+    x: &str,
+    y: &str,
+) -> std::result::Result<(), String> {
     chart
         .configure_mesh()
         .light_line_style(WHITE)
+        .x_label_formatter(&|v| study::tick(*v))
+        .y_label_formatter(&|v| study::tick(*v))
         .x_desc(x)
         .y_desc(y)
         .draw()
         .map_err(err)
-}
-
-fn legend<X: Ranged, Y: Ranged>(
-    chart: &mut Chart<X, Y>,
-    at: SeriesLabelPosition,
-) -> std::result::Result<(), String> {
-    chart
-        .configure_series_labels()
-        .position(at)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)
-}
-
-/// Means with +-1 sigma bands against x (the paper's Fig. 8), y on [0, 1].
-pub fn bands(axes: &Axes, series: &[Band]) -> Result<String> {
-    let (x0, x1) = span(series.iter().flat_map(|s| s.x.iter().copied()));
-    svg(|root| {
-        let mut chart = frame(root, axes.title)
-            .build_cartesian_2d(x0..x1, 0.0..1.0)
-            .map_err(err)?;
-        mesh(&mut chart, axes.x, axes.y)?;
-        for (k, s) in series.iter().enumerate() {
-            let c = colour(k);
-            let at = |i: usize, sign: f64| (s.x[i], (s.mean[i] + sign * s.sd[i]).clamp(0.0, 1.0));
-            let band: Vec<(f64, f64)> = (0..s.x.len())
-                .map(|i| at(i, 1.0))
-                .chain((0..s.x.len()).rev().map(|i| at(i, -1.0)))
-                .collect();
-            chart
-                .draw_series(std::iter::once(Polygon::new(band, c.mix(0.2).filled())))
-                .map_err(err)?;
-            chart
-                .draw_series(LineSeries::new(
-                    (0..s.x.len()).map(|i| at(i, 0.0)),
-                    c.stroke_width(2),
-                ))
-                .map_err(err)?
-                .label(s.name.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
-        }
-        legend(&mut chart, SeriesLabelPosition::UpperLeft)
-    })
 }
 
 /// Points on log-log axes with the line y = x * slope through them (`bench`'s cost plot: on the
@@ -310,23 +334,62 @@ pub fn methods(title: &str, rows: &[MethodResult]) -> Result<String> {
     })
 }
 
-/// A fitted trajectory, sampled.
+/// A target's fitted trajectory, sampled: one piece a segment.
 pub struct Curve {
-    pub t: Vec<f64>,
-    pub range: Vec<f64>,
+    pub target: u32,
+    pub pieces: Vec<Vec<(f64, f64)>>,
 }
 
-/// Each track's fit sampled at 400 epochs over its span.
+/// Each track's fit (track `k` is target `k + 1`), 100 epochs a segment.
 pub fn curves(tracks: &[Track]) -> Vec<Curve> {
-    tracks
-        .iter()
-        .map(|tr| {
-            let (a, b) = tr.fit.span();
-            let t: Vec<f64> = (0..400).map(|k| a + (b - a) * k as f64 / 399.0).collect();
-            let range = t.iter().map(|&x| tr.fit.eval(x)).collect();
-            Curve { t, range }
+    (tracks.iter().enumerate())
+        .map(|(k, tr)| Curve {
+            target: k as u32 + 1,
+            pieces: (tr.fit.segments.iter())
+                .map(|s| sample(s.t_start, s.t_end, |x| tr.fit.eval(x)))
+                .collect(),
         })
         .collect()
+}
+
+fn sample(a: f64, b: f64, f: impl Fn(f64) -> f64) -> Vec<(f64, f64)> {
+    (0..100)
+        .map(|k| a + (b - a) * k as f64 / 99.0)
+        .map(|x| (x, f(x)))
+        .collect()
+}
+
+/// A curve's pieces cut where its target has no photon for longer than ten of its typical
+/// spacings: a fit is drawn where it was fitted, not across a gap it bridges.
+fn cut_at_gaps(curve: &Curve, epochs: &[f64]) -> Vec<Vec<(f64, f64)>> {
+    let mut spacing: Vec<f64> = epochs.windows(2).map(|w| w[1] - w[0]).collect();
+    if spacing.is_empty() {
+        return curve.pieces.clone();
+    }
+    spacing.sort_by(f64::total_cmp);
+    let limit = 10.0 * spacing[spacing.len() / 2].max(1e-9);
+    let holes: Vec<(f64, f64)> = (epochs.windows(2))
+        .filter(|w| w[1] - w[0] > limit)
+        .map(|w| (w[0], w[1]))
+        .collect();
+    let mut out = Vec::new();
+    for piece in &curve.pieces {
+        let mut run: Vec<(f64, f64)> = Vec::new();
+        for &(x, y) in piece {
+            if holes.iter().any(|&(a, b)| x > a && x < b) {
+                if run.len() > 1 {
+                    out.push(std::mem::take(&mut run));
+                }
+                run.clear();
+            } else {
+                run.push((x, y));
+            }
+        }
+        if run.len() > 1 {
+            out.push(run);
+        }
+    }
+    out
 }
 
 /// One pass's photons coloured by label (noise grey, each target its colour) with the fitted
@@ -348,42 +411,50 @@ pub fn photons(
         format!("{} - {r0:.0} m", axes.y)
     };
     svg(|root| {
-        let mut chart = frame(root, axes.title)
+        let (plot, side) = with_key(root, axes.title)?;
+        let mut chart = framed(&plot)
             .build_cartesian_2d(t0..t1, y0..y1)
             .map_err(err)?;
-        mesh(&mut chart, axes.x, &y_name)?;
+        mesh_f64(&mut chart, axes.x, &y_name)?;
         let grey = RGBColor(170, 170, 170);
+        let noise: Vec<usize> = (0..t.len()).filter(|&i| labels[i] == 0).collect();
         chart
             .draw_series(
-                (0..t.len())
-                    .filter(|&i| labels[i] == 0)
-                    .map(|i| Circle::new((t[i], range[i] - r0), 1, grey.filled())),
+                thinned(noise).map(|i| Circle::new((t[i], range[i] - r0), 1, grey.filled())),
             )
-            .map_err(err)?
-            .label("noise")
-            .legend(move |(x, y)| Circle::new((x + 10, y), 3, grey.filled()));
+            .map_err(err)?;
         let targets = labels.iter().copied().max().unwrap_or(0);
+        let names: Vec<String> = (1..=targets).map(|k| format!("target {k}")).collect();
+        let mut entries = vec![(grey, Sample::Dot, "noise")];
         for k in 1..=targets {
             let c = colour(k as usize - 1);
+            let own: Vec<usize> = (0..t.len()).filter(|&i| labels[i] == k).collect();
             chart
                 .draw_series(
-                    (0..t.len())
-                        .filter(|&i| labels[i] == k)
-                        .map(|i| Circle::new((t[i], range[i] - r0), 2, c.filled())),
+                    thinned(own).map(|i| Circle::new((t[i], range[i] - r0), 2, c.filled())),
                 )
-                .map_err(err)?
-                .label(format!("target {k}"))
-                .legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()));
+                .map_err(err)?;
+            entries.push((c, Sample::Dot, names[k as usize - 1].as_str()));
         }
         for f in fits {
-            chart
-                .draw_series(LineSeries::new(
-                    f.t.iter().zip(&f.range).map(|(&t, &r)| (t, r - r0)),
-                    BLACK.stroke_width(1),
-                ))
-                .map_err(err)?;
+            let mut epochs: Vec<f64> = (0..t.len())
+                .filter(|&i| labels[i] == f.target)
+                .map(|i| t[i])
+                .collect();
+            epochs.sort_by(f64::total_cmp);
+            for piece in cut_at_gaps(f, &epochs) {
+                chart
+                    .draw_series(LineSeries::new(
+                        piece.into_iter().map(|(t, r)| (t, r - r0)),
+                        BLACK.stroke_width(1),
+                    ))
+                    .map_err(err)?;
+            }
         }
-        legend(&mut chart, SeriesLabelPosition::UpperRight)
+        if !fits.is_empty() {
+            entries.push((BLACK, Sample::Line, "fitted trajectory"));
+        }
+        key(&side, &entries)
     })
 }
 
@@ -413,25 +484,28 @@ pub fn residuals(
     let (t0, t1) = span(t.iter().copied());
     let (y0, y1) = span(res.iter().copied());
     svg(|root| {
-        let mut chart = frame(root, axes.title)
+        let (plot, side) = with_key(root, axes.title)?;
+        let mut chart = framed(&plot)
             .build_cartesian_2d(t0..t1, y0..y1)
             .map_err(err)?;
-        mesh(&mut chart, axes.x, axes.y)?;
+        mesh_f64(&mut chart, axes.x, axes.y)?;
         let grey = RGBColor(170, 170, 170);
         let noise: Vec<usize> = (0..t.len()).filter(|&i| labels[i] == 0).collect();
         chart
             .draw_series(thinned(noise).map(|i| Circle::new((t[i], res[i]), 1, grey.filled())))
-            .map_err(err)?
-            .label("noise")
-            .legend(move |(x, y)| Circle::new((x + 10, y), 3, grey.filled()));
+            .map_err(err)?;
+        let names: Vec<String> = products
+            .iter()
+            .map(|p| format!("target {}", p.target))
+            .collect();
+        let mut entries = vec![(grey, Sample::Dot, "noise")];
         for (k, p) in products.iter().enumerate() {
             let c = colour(k);
             let own: Vec<usize> = (0..t.len()).filter(|&i| labels[i] == p.target).collect();
             chart
                 .draw_series(thinned(own).map(|i| Circle::new((t[i], res[i]), 2, c.filled())))
-                .map_err(err)?
-                .label(format!("target {}", p.target))
-                .legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()));
+                .map_err(err)?;
+            entries.push((c, Sample::Dot, names[k].as_str()));
         }
         let points = products.iter().flat_map(|p| {
             p.points
@@ -440,10 +514,9 @@ pub fn residuals(
         });
         chart
             .draw_series(points.map(|q| Cross::new(q, 6, BLACK.stroke_width(2))))
-            .map_err(err)?
-            .label("normal points")
-            .legend(move |(x, y)| Cross::new((x + 10, y), 4, BLACK.stroke_width(2)));
-        legend(&mut chart, SeriesLabelPosition::UpperRight)
+            .map_err(err)?;
+        entries.push((BLACK, Sample::Cross, "normal points"));
+        key(&side, &entries)
     })
 }
 
@@ -468,20 +541,18 @@ pub fn png(svg: &str) -> Result<Vec<u8>> {
         .map_err(|e| Error::new(format!("encoding a PNG: {e}")))
 }
 
-/// Each target's segments of a `TRAJ.json`, sampled at 100 epochs a segment.
+/// Each target's segments of a `TRAJ.json`, 100 epochs a segment.
 pub fn curves_of(traj: &crate::io::output::Trajectories) -> Vec<Curve> {
-    traj.targets
-        .iter()
-        .map(|target| {
-            let (mut t, mut range) = (Vec::new(), Vec::new());
-            for s in &target.segments {
-                for k in 0..100 {
-                    let x = s.t_start + (s.t_end - s.t_start) * k as f64 / 99.0;
-                    t.push(x);
-                    range.push(crate::fit::horner(&s.coeffs, x - s.t0));
-                }
-            }
-            Curve { t, range }
+    (traj.targets.iter())
+        .map(|target| Curve {
+            target: target.id,
+            pieces: (target.segments.iter())
+                .map(|s| {
+                    sample(s.t_start, s.t_end, |x| {
+                        crate::fit::horner(&s.coeffs, x - s.t0)
+                    })
+                })
+                .collect(),
         })
         .collect()
 }
@@ -529,8 +600,17 @@ mod tests {
             mean: vec![0.5, 0.9, 0.95],
             sd: vec![0.1, 0.05, 0.02],
         };
+        let fig = study::StudyFigure {
+            title: "t".into(),
+            x: "x (s)".into(),
+            log_x: false,
+            series: vec![band],
+            ceilings: Vec::new(),
+            marks: vec![(0.2, 0.8, "paper".into())],
+            times: vec![("wall time".into(), vec![0.1, 0.3], vec![5.0, 50.0], 0)],
+        };
         let figures = [
-            bands(&axes, &[band]).unwrap(),
+            study::study(&fig).unwrap(),
             loglog(&axes, &[(3e6, 96.0), (5e7, 1100.0)], 3e-5).unwrap(),
             photons(
                 &axes,
@@ -538,8 +618,8 @@ mod tests {
                 &[1e6 + 3.0, 1e6 + 14.0, 1e6 + 3.1],
                 &[1, 0, 1],
                 &[Curve {
-                    t: vec![0.0, 0.04],
-                    range: vec![1e6 + 3.0, 1e6 + 3.1],
+                    target: 1,
+                    pieces: vec![vec![(0.0, 1e6 + 3.0), (0.04, 1e6 + 3.1)]],
                 }],
             )
             .unwrap(),
@@ -552,10 +632,28 @@ mod tests {
             assert!(png.len() > 5_000, "{} bytes", png.len());
         }
         assert!(figures[2].contains("target 1") && figures[2].contains("y - 1000003 m"));
+        assert!(figures[2].contains("fitted trajectory"));
         if let Ok(dir) = std::env::var("VBSPC_FIGURES") {
             for (k, svg) in figures.iter().enumerate() {
                 write(&Path::new(&dir).join(format!("figure{k}")), svg).unwrap();
             }
         }
+    }
+
+    #[test]
+    fn a_fit_is_not_drawn_across_its_targets_gap() {
+        let curve = Curve {
+            target: 1,
+            pieces: vec![(0..=100).map(|k| (k as f64, 0.0)).collect()],
+        };
+        // Photons every second but for 40 s to 60 s.
+        let epochs: Vec<f64> = (0..=100)
+            .map(f64::from)
+            .filter(|t| !(40.0 < *t && *t < 60.0))
+            .collect();
+        let pieces = cut_at_gaps(&curve, &epochs);
+        assert_eq!(pieces.len(), 2);
+        assert_eq!(pieces[0].last().unwrap().0, 40.0);
+        assert_eq!(pieces[1][0].0, 60.0);
     }
 }

@@ -4,7 +4,7 @@
 
 use plotters::prelude::*;
 
-use super::{colour, err, svg, Band, SIZE};
+use super::{colour, err, key, svg, Band, Sample, SIZE};
 use crate::error::Result;
 
 /// What the figure draws. Ceilings are dashed, in the colour (an index into the series')
@@ -21,7 +21,7 @@ pub struct StudyFigure {
 }
 
 /// A value as a tick label: the fewest digits that tell ticks apart.
-fn tick(v: f64) -> String {
+pub(super) fn tick(v: f64) -> String {
     let s = format!("{v:.3}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s.is_empty() || s == "-" {
@@ -52,7 +52,7 @@ pub fn study(fig: &StudyFigure) -> Result<String> {
     let (t0, t1) = (t0.floor(), t1.ceil().max(t0.floor() + 1.0));
     svg(|root| {
         let root = root.titled(&fig.title, ("sans-serif", 17)).map_err(err)?;
-        let (plots, key) = root.split_horizontally(SIZE.0 * 66 / 100);
+        let (plots, side) = root.split_horizontally(SIZE.0 * 66 / 100);
         let (top, bottom) = plots.split_vertically((SIZE.1 - 30) * 64 / 100);
         let mut scores = ChartBuilder::on(&top)
             .margin(8)
@@ -135,58 +135,30 @@ pub fn study(fig: &StudyFigure) -> Result<String> {
             time.draw_series(LineSeries::new(pts, colour(*k).stroke_width(2)))
                 .map_err(err)?;
         }
-        // The key: each line's sample and name, down the right-hand side.
-        let mut entries: Vec<(RGBColor, u8, &str)> = Vec::new();
+        let mut entries: Vec<(RGBColor, Sample, &str)> = Vec::new();
         entries.extend(
             fig.series
                 .iter()
                 .enumerate()
-                .map(|(k, s)| (colour(k), 0, s.name.as_str())),
+                .map(|(k, s)| (colour(k), Sample::Line, s.name.as_str())),
         );
         entries.extend(
             fig.ceilings
                 .iter()
-                .map(|(c, k)| (colour(*k), 1, c.name.as_str())),
+                .map(|(c, k)| (colour(*k), Sample::Dashed, c.name.as_str())),
         );
         entries.extend(
             fig.marks
                 .iter()
                 .enumerate()
-                .map(|(k, m)| (mark(k), 2, m.2.as_str())),
+                .map(|(k, m)| (mark(k), Sample::Triangle, m.2.as_str())),
         );
-        entries.extend(fig.times.iter().map(|t| (colour(t.3), 0, t.0.as_str())));
-        let style = ("sans-serif", 12).into_font();
-        let mut y = 20;
-        for (c, kind, name) in entries {
-            match kind {
-                0 => key.draw(&PathElement::new(vec![(6, y), (26, y)], c.stroke_width(2))),
-                1 => key
-                    .draw(&PathElement::new(vec![(6, y), (12, y)], c.stroke_width(1)))
-                    .and_then(|_| {
-                        key.draw(&PathElement::new(vec![(18, y), (26, y)], c.stroke_width(1)))
-                    }),
-                _ => key.draw(&TriangleMarker::new((16, y), 6, c.filled())),
-            }
-            .map_err(err)?;
-            // Long names wrap at word boundaries to the key's width.
-            let mut line = String::new();
-            for word in name.split(' ') {
-                if !line.is_empty() && line.len() + word.len() > 30 {
-                    key.draw(&Text::new(line.clone(), (32, y - 6), style.clone()))
-                        .map_err(err)?;
-                    y += 15;
-                    line.clear();
-                }
-                if !line.is_empty() {
-                    line.push(' ');
-                }
-                line.push_str(word);
-            }
-            key.draw(&Text::new(line, (32, y - 6), style.clone()))
-                .map_err(err)?;
-            y += 22;
-        }
-        Ok(())
+        entries.extend(
+            fig.times
+                .iter()
+                .map(|t| (colour(t.3), Sample::Line, t.0.as_str())),
+        );
+        key(&side, &entries)
     })
 }
 

@@ -156,7 +156,8 @@ fn only_the_simulation_jobs_and_the_cli_use_the_simulator() {
         let simulates = users.iter().any(|u| u == "sim" || u.starts_with("sim::"));
         let allowed = m.starts_with("sim")
             || m.starts_with("cli")
-            || ["jobs::bench", "jobs::compare", "jobs::study"].contains(&m.as_str());
+            || ["jobs::bench", "jobs::compare", "jobs::study"].contains(&m.as_str())
+            || m.starts_with("jobs::study::");
         assert!(!simulates || allowed, "{m} uses the simulator");
     }
 }
