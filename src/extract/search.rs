@@ -9,6 +9,7 @@ use crate::extract::adopt::{adopt, adopt_search, contest};
 use crate::extract::pass::Pass;
 use crate::extract::polish::{labels, polish};
 use crate::extract::seeds::seeds;
+use crate::extract::session;
 use crate::extract::settle::settle;
 use crate::extract::track::{claimed, Extraction, Track};
 use crate::extract::track_before_detect::curves::contenders;
@@ -169,6 +170,10 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             ..Default::default()
         });
     };
+    let longest = pass.first_window(cfg) * session::MAX_WINDOWS;
+    if pass.duration() > longest {
+        return by_parts(photons, &pass, longest, cfg, backend);
+    }
     let timings = vec![("prepare", clock.elapsed().as_secs_f64())];
     let first = search_pass(&mut pass, photons.len(), cfg, backend, timings)?;
     if !first.tracks.is_empty() {
@@ -202,6 +207,48 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     Ok(out)
 }
 
+/// A session longer than a pass can be, searched part by part (`session`): each part's
+/// targets numbered on from the last part's.
+fn by_parts(
+    photons: &Photons,
+    pass: &Pass,
+    longest: f64,
+    cfg: &Config,
+    backend: &dyn VoteBackend,
+) -> Result<Extraction> {
+    let parts = session::parts(&pass.t, longest);
+    let mut out = Extraction {
+        labels: vec![0; photons.len()],
+        ..Default::default()
+    };
+    out.notes.push(format!(
+        "a session of {:.0} s is longer than one pass can be at a {:.3} s first window ({longest:.0} s); searched as {} passes cut at its longest gaps",
+        pass.duration(),
+        pass.first_window(cfg),
+        parts.len()
+    ));
+    for part in parts {
+        let idx: Vec<usize> = pass.idx[part].iter().map(|&i| i as usize).collect();
+        let sub = Photons {
+            t: idx.iter().map(|&i| photons.t[i]).collect(),
+            range: idx.iter().map(|&i| photons.range[i]).collect(),
+        };
+        let ex = extract(&sub, cfg, backend)?;
+        let first = out.tracks.len() as u32;
+        for (k, &l) in ex.labels.iter().enumerate() {
+            if l != 0 {
+                out.labels[idx[k]] = l + first;
+            }
+        }
+        out.tracks.extend(ex.tracks);
+        out.window = out.window.or(ex.window);
+        out.timings.extend(ex.timings);
+        out.notes.extend(ex.notes);
+        out.pairs += ex.pairs;
+    }
+    Ok(out)
+}
+
 /// One VBSPC search of a prepared pass of `n` input photons.
 fn search_pass(
     pass: &mut Pass,
@@ -223,6 +270,20 @@ fn search_pass(
         let on_device = backend.device_seconds();
         let (votes, threshold) = vote(pass, win, cfg, backend)?;
         timings.push(("vote", clock.elapsed().as_secs_f64()));
+        // The range quantum is half the jitter unless the pass's detrended range spans more
+        // than 2^20 of those: then the votes lose resolution, and the user should know.
+        if votes.q_r > 0.51 * cfg.jitter
+            && !notes
+                .iter()
+                .any(|n: &String| n.starts_with("the votes' range quantum"))
+        {
+            notes.push(format!(
+                "the votes' range quantum is {:.4} m, coarser than half the jitter ({:.4} m): the pass's detrended range spans {:.0} m; split the pass or narrow the gate for full resolution",
+                votes.q_r,
+                0.5 * cfg.jitter,
+                pass.y_hi - pass.y_lo
+            ));
+        }
         pairs += votes.pairs;
         if let (Some(a), Some(b)) = (on_device, backend.device_seconds()) {
             timings.push(("vote on the GPU", b - a));

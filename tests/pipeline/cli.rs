@@ -448,18 +448,16 @@ fn hostile_inputs_give_a_result_or_a_clear_error() {
     // A gate of zero width: every photon at one range, nothing to tell signal from noise by.
     let ex = run(t.clone(), vec![12.5; 3000]).unwrap();
     assert!(ex.tracks.is_empty());
-    // Two detections 10^7 pulses apart: a clear error, not an overflow.
+    // Two detections 10^7 pulses apart: two passes, each searched, not an overflow.
     let (mut tg, mut rg) = (
         (0..2000).map(|i| i as f64 * 0.02).collect::<Vec<_>>(),
         uniform(2000, 0.0, 30.0),
     );
     tg.push(2e5);
     rg.push(10.0);
-    let e = run(tg, rg).unwrap_err().to_string();
-    assert!(
-        e.contains("too long") && e.contains("split the input"),
-        "{e}"
-    );
+    let ex = run(tg, rg).unwrap();
+    assert!(ex.tracks.is_empty());
+    assert!(ex.notes[0].contains("searched as 2 passes"), "{:?}", ex.notes);
     // A non-finite epoch: an error naming the photon.
     let e = run(vec![0.0, f64::NAN, 1.0], vec![1.0; 3])
         .unwrap_err()

@@ -189,3 +189,40 @@ fn labels_do_not_depend_on_the_thread_count() {
     };
     assert_eq!(run(1), run(2));
 }
+
+/// A session longer than a pass can be at its first window is cut at its gap into passes, each
+/// searched: two passes 7 hours apart, at a first window of two pulses (limit 5.8 h).
+#[test]
+fn a_session_longer_than_a_pass_is_searched_as_passes() {
+    let a = simulate(&Scenario::preset("table1").unwrap());
+    let later = Scenario {
+        seed: 2,
+        t_start: 25_200.0,
+        ..Scenario::preset("table1").unwrap()
+    };
+    let b = simulate(&later);
+    let mut photons = a.photons.clone();
+    for i in 0..b.photons.len() {
+        photons.push(b.photons.t[i], b.photons.range[i]);
+    }
+    let truth: Vec<u32> = a
+        .truth
+        .iter()
+        .chain(&b.truth)
+        .map(|&k| u32::from(k != 0))
+        .collect();
+    let cfg = Config {
+        min_pulses: 2.0,
+        ..Config::default()
+    };
+    let ex = extract(&photons, &cfg, &CpuVote).unwrap();
+    assert!(
+        ex.notes.iter().any(|n| n.contains("searched as 2 passes")),
+        "{:?}",
+        ex.notes
+    );
+    assert_eq!(ex.tracks.len(), 2);
+    let ours: Vec<u32> = ex.labels.iter().map(|&k| u32::from(k != 0)).collect();
+    let f1 = classify(&truth, &ours).f1;
+    assert!(f1 >= 0.95, "F1 {f1}");
+}
