@@ -457,7 +457,11 @@ fn hostile_inputs_give_a_result_or_a_clear_error() {
     rg.push(10.0);
     let ex = run(tg, rg).unwrap();
     assert!(ex.tracks.is_empty());
-    assert!(ex.notes[0].contains("searched as 2 passes"), "{:?}", ex.notes);
+    assert!(
+        ex.notes[0].contains("searched as 2 passes"),
+        "{:?}",
+        ex.notes
+    );
     // A non-finite epoch: an error naming the photon.
     let e = run(vec![0.0, f64::NAN, 1.0], vec![1.0; 3])
         .unwrap_err()

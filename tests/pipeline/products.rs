@@ -15,6 +15,17 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
+/// `vbspc extract INPUT -o DIR/LABELS --np-out NP`, which must succeed; NP's text.
+fn normal_points_of(input: &Path, labels: &Path, np: &Path) -> String {
+    let out = extract_cli(input, labels, &["--np-out", np.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::read_to_string(np).unwrap()
+}
+
 /// Each station normal point (of at least 3 returns) with ours of the same bin.
 fn matched(station: &[NpRecord], ours: &[NpRecord]) -> Vec<(NpRecord, NpRecord)> {
     station
@@ -44,17 +55,7 @@ fn normal_points_of_the_station_files_agree_with_the_stations() {
     ] {
         let frd = root.join(format!("data/crd/{name}.frd"));
         let npt = dir.join(format!("{name}.npt"));
-        let out = extract_cli(
-            &frd,
-            &dir.join("labels.csv"),
-            &["--np-out", npt.to_str().unwrap()],
-        );
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let text = std::fs::read_to_string(&npt).unwrap();
+        let text = normal_points_of(&frd, &dir.join("labels.csv"), &npt);
         // The file reads back as CRD of the input's version (v1 layout: MLRS writes 0).
         let ours = read_crd(&npt, &text).unwrap();
         let station_path = root.join(format!("data/npt/{name}.npt"));
@@ -119,37 +120,17 @@ fn a_v2_file_gives_v2_normal_points_and_a_table_gives_a_csv() {
         );
     }
     let npt = dir.join("sim.npt");
-    let out = extract_cli(
-        &crd,
-        &dir.join("l.csv"),
-        &["--np-out", npt.to_str().unwrap()],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = std::fs::read_to_string(&npt).unwrap();
+    let text = normal_points_of(&crd, &dir.join("l.csv"), &npt);
     assert!(text.starts_with("H1 CRD  2"), "{text}");
     let points = read_crd(&npt, &text).unwrap();
     assert!(!points.is_empty());
     // The same photons as a table: the same points, the range in metres.
-    let csv = dir.join("np.csv");
-    let out = extract_cli(
+    let csv = normal_points_of(
         &dir.join("sim.csv"),
         &dir.join("l2.csv"),
-        &["--np-out", csv.to_str().unwrap()],
+        &dir.join("np.csv"),
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let rows: Vec<String> = std::fs::read_to_string(&csv)
-        .unwrap()
-        .lines()
-        .map(String::from)
-        .collect();
+    let rows: Vec<&str> = csv.lines().collect();
     assert_eq!(rows[0], vbspc::io::normal_points::CSV_HEADER);
     assert_eq!(rows.len() - 1, points.len());
     // A table has no headers to give a CRD normal-point file: a usage error, nothing written.
