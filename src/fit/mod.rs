@@ -143,93 +143,133 @@ impl Fit {
 /// `None` when there are too few points, the normal matrix is singular (all points at one
 /// epoch) or, for the squared model, a range is not positive. `rss` is in range units for both.
 pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize, squared: bool) -> Option<Fit> {
-    let n = t.len();
-    let wt = |i: usize| w.map_or(1.0, |w| w[i]);
-    let w_sum: f64 = (0..n).map(wt).sum();
-    if n <= deg || w_sum <= deg as f64 || (squared && r.iter().any(|&x| x <= 0.0)) {
-        return None;
-    }
-    let (tmin, tmax) = t
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
-    let t0 = 0.5 * (tmin + tmax);
-    let scale = (0.5 * (tmax - tmin)).max(1e-9);
-    let r0 = (0..n).map(|i| wt(i) * r[i]).sum::<f64>() / w_sum;
-    // The squared model's u has the spread of the range times R / r0: weights (r0 / R)^2 keep
-    // every photon's say.
-    let target = |i: usize| {
-        if squared {
-            (r[i] - r0) * (r[i] + r0) / (2.0 * r0)
-        } else {
-            r[i] - r0
+    Nested::new(t, r, w, deg, squared)?.fit(deg, t, r, w)
+}
+
+/// The QR factorisation of one weighted design matrix `[1, x, .., x^deg | target]`, which
+/// holds the least-squares fit of every degree up to `deg`: Householder QR treats the columns
+/// in order, so the leading `d + 1` columns of `R` and entries of `Q^T b` are those of the
+/// degree-`d` problem. One factorisation serves all of `fit_bic`'s degrees.
+struct Nested {
+    t0: f64,
+    scale: f64,
+    r0: f64,
+    w_sum: f64,
+    squared: bool,
+    deg: usize,
+    /// `[R, Q^T b]`, at least `deg + 2` rows.
+    tri: DMatrix<f64>,
+}
+
+impl Nested {
+    fn new(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize, squared: bool) -> Option<Nested> {
+        let n = t.len();
+        let wt = |i: usize| w.map_or(1.0, |w| w[i]);
+        let w_sum: f64 = (0..n).map(wt).sum();
+        if n <= deg || w_sum <= deg as f64 || (squared && r.iter().any(|&x| x <= 0.0)) {
+            return None;
         }
-    };
-    let weight = |i: usize| {
-        if squared {
-            wt(i) * (r0 / r[i]).powi(2)
-        } else {
-            wt(i)
-        }
-    };
-    // Least squares by QR of the weighted design matrix with the targets as a last column, in
-    // blocks of rows so that memory stays bounded whatever the count: each block's rows are
-    // stacked under the triangle so far and factored again, leaving `[R, Q^T b]`. QR works on
-    // the design matrix itself, not on its square, so it keeps the digits the normal
-    // equations' condition number would cost.
-    let m = deg + 1;
-    let mut tri = DMatrix::<f64>::zeros(0, m + 1);
-    let mut rows = 0;
-    while rows < n {
-        let take = (n - rows).min(QR_BLOCK);
-        // Rows of zeros pad a short stack: they change no sum of squares, and the
-        // factorisation then always sees at least as many rows as columns.
-        let mut a = DMatrix::<f64>::zeros((tri.nrows() + take).max(m + 1), m + 1);
-        a.view_mut((0, 0), (tri.nrows(), m + 1)).copy_from(&tri);
-        for k in 0..take {
-            let i = rows + k;
-            let x = (t[i] - t0) / scale;
-            let sw = weight(i).sqrt();
-            let row = tri.nrows() + k;
-            let mut phi = 1.0;
-            for j in 0..m {
-                a[(row, j)] = sw * phi;
-                phi *= x;
+        let (tmin, tmax) = t
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        let t0 = 0.5 * (tmin + tmax);
+        let scale = (0.5 * (tmax - tmin)).max(1e-9);
+        let r0 = (0..n).map(|i| wt(i) * r[i]).sum::<f64>() / w_sum;
+        // The squared model's u has the spread of the range times R / r0: weights (r0 / R)^2
+        // keep every photon's say.
+        let target = |i: usize| {
+            if squared {
+                (r[i] - r0) * (r[i] + r0) / (2.0 * r0)
+            } else {
+                r[i] - r0
             }
-            a[(row, m)] = sw * target(i);
+        };
+        let weight = |i: usize| {
+            if squared {
+                wt(i) * (r0 / r[i]).powi(2)
+            } else {
+                wt(i)
+            }
+        };
+        // Least squares by QR of the weighted design matrix with the targets as a last column,
+        // in blocks of rows so that memory stays bounded whatever the count: each block's rows
+        // are stacked under the triangle so far and factored again, leaving `[R, Q^T b]`. QR
+        // works on the design matrix itself, not on its square, so it keeps the digits the
+        // normal equations' condition number would cost.
+        let m = deg + 1;
+        let mut tri = DMatrix::<f64>::zeros(0, m + 1);
+        let mut rows = 0;
+        while rows < n {
+            let take = (n - rows).min(QR_BLOCK);
+            // Rows of zeros pad a short stack: they change no sum of squares, and the
+            // factorisation then always sees at least as many rows as columns.
+            let mut a = DMatrix::<f64>::zeros((tri.nrows() + take).max(m + 1), m + 1);
+            a.view_mut((0, 0), (tri.nrows(), m + 1)).copy_from(&tri);
+            for k in 0..take {
+                let i = rows + k;
+                let x = (t[i] - t0) / scale;
+                let sw = weight(i).sqrt();
+                let row = tri.nrows() + k;
+                let mut phi = 1.0;
+                for j in 0..m {
+                    a[(row, j)] = sw * phi;
+                    phi *= x;
+                }
+                a[(row, m)] = sw * target(i);
+            }
+            tri = a.qr().r();
+            rows += take;
         }
-        tri = a.qr().r();
-        rows += take;
+        Some(Nested {
+            t0,
+            scale,
+            r0,
+            w_sum,
+            squared,
+            deg,
+            tri,
+        })
     }
-    if (0..m).any(|k| tri[(k, k)] == 0.0) {
-        return None;
+
+    /// The fit of degree `d <= deg` to the points the factorisation was made of.
+    fn fit(&self, d: usize, t: &[f64], r: &[f64], w: Option<&[f64]>) -> Option<Fit> {
+        let n = t.len();
+        if n <= d || self.w_sum <= d as f64 {
+            return None;
+        }
+        let (m, tri) = (d + 1, &self.tri);
+        if (0..m).any(|k| tri[(k, k)] == 0.0) {
+            return None;
+        }
+        let tri_r = tri.view((0, 0), (m, m)).upper_triangle();
+        let qtb: DVector<f64> = tri.view((0, self.deg + 1), (m, 1)).column(0).into_owned();
+        let c = tri_r.solve_upper_triangular(&qtb)?;
+        let r_inv = tri_r.solve_upper_triangular(&DMatrix::identity(m, m))?;
+        // (A^T W A)^-1 = R^-1 R^-T.
+        let inv = &r_inv * r_inv.transpose();
+        if c.iter().chain(inv.iter()).any(|v| !v.is_finite()) {
+            return None;
+        }
+        let poly = Poly {
+            t0: self.t0,
+            scale: self.scale,
+            r0: self.r0,
+            c: c.iter().copied().collect(),
+            cov: inv.transpose().iter().copied().collect(),
+            cov_abs: inv.iter().map(|v| v.abs()).sum(),
+            squared: self.squared,
+        };
+        let wt = |i: usize| w.map_or(1.0, |w| w[i]);
+        let rss = (0..n)
+            .map(|i| wt(i) * (r[i] - poly.eval(t[i])).powi(2))
+            .sum();
+        Some(Fit {
+            poly,
+            rss,
+            w_sum: self.w_sum,
+            n,
+        })
     }
-    let tri_r = tri.view((0, 0), (m, m)).upper_triangle();
-    let qtb: DVector<f64> = tri.view((0, m), (m, 1)).column(0).into_owned();
-    let c = tri_r.solve_upper_triangular(&qtb)?;
-    let r_inv = tri_r.solve_upper_triangular(&DMatrix::identity(m, m))?;
-    // (A^T W A)^-1 = R^-1 R^-T.
-    let inv = &r_inv * r_inv.transpose();
-    if c.iter().chain(inv.iter()).any(|v| !v.is_finite()) {
-        return None;
-    }
-    let poly = Poly {
-        t0,
-        scale,
-        r0,
-        c: c.iter().copied().collect(),
-        cov: inv.transpose().iter().copied().collect(),
-        cov_abs: inv.iter().map(|v| v.abs()).sum(),
-        squared,
-    };
-    let rss = (0..n)
-        .map(|i| wt(i) * (r[i] - poly.eval(t[i])).powi(2))
-        .sum();
-    Some(Fit {
-        poly,
-        rss,
-        w_sum,
-        n,
-    })
 }
 
 /// Rows factored at once by `fit_poly`'s QR: a few hundred kilobytes of matrix, whatever the
@@ -290,11 +330,21 @@ pub fn fit_bic(t: &[f64], r: &[f64], w: Option<&[f64]>, model: Model) -> Option<
         } else {
             0
         };
+    // One factorisation a model, at the highest degree the points allow.
+    let n = t.len();
+    let w_sum: f64 = w.map_or(n as f64, |w| w.iter().sum());
+    let allowed = |d: usize| (0..=d).rev().find(|&k| n > k && w_sum > k as f64);
+    let range_qr = allowed(model.max).and_then(|d| Nested::new(t, r, w, d, false));
+    let squared_qr = (model.squared)
+        .then(|| allowed(top).and_then(|d| Nested::new(t, r, w, d, true)))
+        .flatten();
     for d in 0..=top {
-        let range = (d <= model.max)
-            .then(|| fit_poly(t, r, w, d, false))
-            .flatten();
-        let squared = model.squared.then(|| fit_poly(t, r, w, d, true)).flatten();
+        let range = (range_qr.as_ref())
+            .filter(|q| d <= q.deg)
+            .and_then(|q| q.fit(d, t, r, w));
+        let squared = (squared_qr.as_ref())
+            .filter(|q| d <= q.deg)
+            .and_then(|q| q.fit(d, t, r, w));
         // The squared model stands in for the range model of its degree on strong evidence
         // only: where the range is a polynomial, chance alone must not swap their extrapolations.
         let fit = match (range, squared) {
