@@ -90,7 +90,12 @@ pub fn run(args: PlotArgs) -> Result<()> {
         let title = title.unwrap_or(format!("{what}residuals"));
         let axes = vbspc::plot::Axes {
             title: &title,
-            x: "t (s of the pass's first day)",
+            // CRD epochs count from the pass's first day; a table's are its own.
+            x: if passes.is_some() {
+                "t (s of the pass's first day)"
+            } else {
+                "t (s)"
+            },
             y: "range minus the pass trend (m)",
         };
         vbspc::plot::residuals(&axes, (&photons.t, &photons.range, &targets), &products)?
