@@ -1,7 +1,9 @@
-// The VoteKernel on the GPU: the same integer semantics as `src/vote.rs` (see its module doc).
+// The VoteKernel on the GPU: the same integer semantics as `src/vote/` (see its module doc).
 // One workgroup per anchor at a time (grid-stride over anchors), its two velocity histograms in
-// workgroup memory, the partners split evenly over the 64 invocations, the peak found by a
-// workgroup reduction with the CPU's tie rule.
+// workgroup memory, the partners split evenly over the 64 invocations; then each side's
+// triangle sums built once in place of its counts, as the CPU's fast path does, an anchor whose
+// best two sums cannot reach the floor skipped, and the peak found by a workgroup reduction
+// with the CPU's tie rule.
 
 struct Params {
     n_bins: u32,
@@ -25,10 +27,14 @@ const WG: u32 = 64u;
 // `vote`: score and rank per anchor. `histograms`: 2 * n_bins counts per anchor.
 @group(0) @binding(5) var<storage, read_write> result: array<u32>;
 
-// Two sides of MAX_BINS (src/vote.rs) bins: 16 KiB of the 32 KiB a workgroup may hold.
-var<workgroup> hist: array<atomic<u32>, 4096>;
+// Two sides of MAX_BINS (src/vote/spec.rs) bins and, once summed, their triangle sums at
+// bins -1 ..= n_bins (the only ones that can be nonzero): 16.4 KiB of the 32 KiB a
+// workgroup may hold.
+var<workgroup> hist: array<atomic<u32>, 4100>;
 var<workgroup> best_s: array<u32, 64>;
 var<workgroup> best_r: array<u32, 64>;
+// Each side's largest triangle sum: an upper bound on the anchor's score.
+var<workgroup> side_max: array<atomic<u32>, 2>;
 
 // Floor division for b > 0 (WGSL's `/` truncates towards zero).
 fn floor_div(a: i32, b: i32) -> i32 {
@@ -80,6 +86,40 @@ fn tri(side: u32, m: i32) -> u32 {
     return at(side, m - 1) + 2u * at(side, m) + at(side, m + 1);
 }
 
+// The counts replaced by their triangle sums, side `s` bin `m` (for m in -1 ..= n_bins) at
+// `s * (n_bins + 2) + m + 1`; each side's largest into `side_max`. Every invocation reads its
+// bins' sums before any is written back.
+fn to_triangles(lid: u32) {
+    let nb = params.n_bins;
+    let width = nb + 2u;
+    var sums: array<u32, 65>;
+    var n = 0u;
+    for (var b = lid; b < 2u * width; b += WG) {
+        let side = b / width;
+        sums[n] = tri(side, i32(b % width) - 1);
+        n += 1u;
+    }
+    if (lid < 2u) {
+        atomicStore(&side_max[lid], 0u);
+    }
+    workgroupBarrier();
+    n = 0u;
+    for (var b = lid; b < 2u * width; b += WG) {
+        atomicStore(&hist[b], sums[n]);
+        atomicMax(&side_max[b / width], sums[n]);
+        n += 1u;
+    }
+    workgroupBarrier();
+}
+
+// A triangle sum after `to_triangles`: zero outside -1 ..= n_bins.
+fn summed(side: u32, m: i32) -> u32 {
+    if (m < -1 || m > i32(params.n_bins)) {
+        return 0u;
+    }
+    return atomicLoad(&hist[side * (params.n_bins + 2u) + u32(m + 1)]);
+}
+
 fn better(s: u32, r: u32, bs: u32, br: u32) -> bool {
     return s > bs || (s == bs && r < br);
 }
@@ -91,14 +131,18 @@ fn vote(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     let n_offsets = 2u * params.max_curv + 1u;
     for (var a = wid.x; a < params.n_anchors; a += nwg.x) {
         accumulate(a, lid);
+        to_triangles(lid);
         var bs = 0u;
         var br = 0u;
-        for (var e = lid; e < n_offsets * nb; e += WG) {
+        // No candidate can reach the floor: the anchor reports (0, 0) as a scan would.
+        let bound = atomicLoad(&side_max[0]) + atomicLoad(&side_max[1]);
+        let scan = select(0u, n_offsets * nb, bound >= params.floor);
+        for (var e = lid; e < scan; e += WG) {
             // e enumerates (order, k); order 0, 1, 2, ... is c = 0, -1, 1, ...
             let o = e / nb;
             let k = i32(e % nb);
             let c = select(i32(o / 2u), -i32((o + 1u) / 2u), o % 2u == 1u);
-            let s = tri(0u, k - c) + tri(1u, k + c);
+            let s = summed(0u, k - c) + summed(1u, k + c);
             if (better(s, e, bs, br)) {
                 bs = s;
                 br = e;
