@@ -42,11 +42,13 @@ fn floor_div(a: i32, b: i32) -> i32 {
     return select(q, q - 1, (a % b != 0) && (a < 0));
 }
 
-// The bin a partner votes for, or -1 when out of range.
+// The bin a partner votes for, or -1 when out of range: `floor(floor(v / |dt|) / w)` of the
+// specification in one division, `floor(v / (|dt| w))`, equal for positive divisors (the
+// product stays far inside i32: |dt| <= 2 half, w a few quanta).
 fn vote_bin(dy: i32, dt: i32) -> i32 {
     let sgn = select(-1, 1, dt > 0);
-    let d = floor_div(dy * i32(params.half) * sgn, abs(dt));
-    let k = floor_div(d, i32(params.bin_width)) + i32(params.n_bins / 2u);
+    let k = floor_div(dy * i32(params.half) * sgn, abs(dt) * i32(params.bin_width))
+        + i32(params.n_bins / 2u);
     return select(-1, k, k >= 0 && k < i32(params.n_bins));
 }
 
