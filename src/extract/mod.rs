@@ -1,5 +1,5 @@
-//! VBSPC for one pass, end to end, one file a stage: a session cut into passes where it is
-//! longer than one can be (`session`) -> the time-ordered pass (`pass`) -> one
+//! VBSPC for one pass, end to end, one file a stage: an input cut into passes where it is
+//! longer than one can be (`cut`) -> the time-ordered pass (`pass`) -> one
 //! window's quantised photons and votes (`window`) -> seeds (`seeds`) -> grown and fitted
 //! tracks (`grow`), judged against chance (`judge`), adopted (`adopt`), merged (`merge`),
 //! settled (`settle`) -> the whole-pass search for faint tracks (`track_before_detect`) ->
@@ -7,6 +7,7 @@
 //! step and default.
 
 mod adopt;
+mod cut;
 mod grow;
 mod judge;
 mod merge;
@@ -14,7 +15,6 @@ pub(crate) mod pass;
 mod polish;
 pub mod search;
 mod seeds;
-mod session;
 mod settle;
 #[cfg(test)]
 mod testing;

@@ -6,10 +6,10 @@ use std::time::Instant;
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::extract::adopt::{adopt, adopt_search, contest};
+use crate::extract::cut;
 use crate::extract::pass::Pass;
 use crate::extract::polish::{labels, polish};
 use crate::extract::seeds::seeds;
-use crate::extract::session;
 use crate::extract::settle::settle;
 use crate::extract::track::{claimed, Extraction, Track};
 use crate::extract::track_before_detect::curves::contenders;
@@ -170,7 +170,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
             ..Default::default()
         });
     };
-    let longest = pass.first_window(cfg) * session::MAX_WINDOWS;
+    let longest = pass.first_window(cfg) * cut::MAX_WINDOWS;
     if pass.duration() > longest {
         return by_parts(photons, &pass, longest, cfg, backend);
     }
@@ -207,7 +207,7 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     Ok(out)
 }
 
-/// A session longer than a pass can be, searched part by part (`session`): each part's
+/// An input longer than a pass can be, searched part by part (`cut`): each part's
 /// targets numbered on from the last part's.
 fn by_parts(
     photons: &Photons,
@@ -216,13 +216,13 @@ fn by_parts(
     cfg: &Config,
     backend: &dyn VoteBackend,
 ) -> Result<Extraction> {
-    let parts = session::parts(&pass.t, longest);
+    let parts = cut::parts(&pass.t, longest);
     let mut out = Extraction {
         labels: vec![0; photons.len()],
         ..Default::default()
     };
     out.notes.push(format!(
-        "a session of {:.0} s is longer than one pass can be at a {:.3} s first window ({longest:.0} s); searched as {} passes cut at its longest gaps",
+        "an input of {:.0} s is longer than one pass can be at a {:.3} s first window ({longest:.0} s); searched as {} passes cut at its longest gaps",
         pass.duration(),
         pass.first_window(cfg),
         parts.len()

@@ -190,10 +190,10 @@ fn labels_do_not_depend_on_the_thread_count() {
     assert_eq!(run(1), run(2));
 }
 
-/// A session longer than a pass can be at its first window is cut at its gap into passes, each
+/// An input longer than a pass can be at its first window is cut at its gap into passes, each
 /// searched: two passes 7 hours apart, at a first window of two pulses (limit 5.8 h).
 #[test]
-fn a_session_longer_than_a_pass_is_searched_as_passes() {
+fn an_input_longer_than_a_pass_is_searched_as_passes() {
     let a = simulate(&Scenario::preset("table1").unwrap());
     let later = Scenario {
         seed: 2,

@@ -1,7 +1,7 @@
-//! A session longer than one pass can be searched as: cut into passes at its longest gaps.
+//! An input longer than one pass can be, cut into passes at its longest gaps.
 //!
 //! A window quantises a pass's epochs in 2048 steps a window, as 32-bit integers, so a pass
-//! can last at most `MAX_WINDOWS` of its first windows (70 minutes at 2 kHz). A longer session
+//! can last at most `MAX_WINDOWS` of its first windows (70 minutes at 2 kHz). A longer input
 //! (a station's hours on a GNSS target, a whole night in one table) is cut at its longest gap
 //! between epochs, and each side again until every part fits; a part with no gap left is cut
 //! in halves of time. No track is followed across a cut: each part is searched on its own.
@@ -46,7 +46,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_session_is_cut_at_its_gaps_until_every_part_fits() {
+    fn a_long_input_is_cut_at_its_gaps_until_every_part_fits() {
         // Three bursts of 100 s, 1000 s apart.
         let t: Vec<f64> = [0.0, 1100.0, 2200.0]
             .iter()
