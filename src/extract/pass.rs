@@ -52,11 +52,11 @@ impl Pass {
         let period = pulse_period(&epochs);
         // The gate's own residual measures the gate's width, whatever a part's own residual
         // along its track (`detrend_apart`) then narrows.
+        let orbital = r.iter().all(|&x| x >= ORBITAL_RANGE);
         let gate = detrend(&t, &r);
-        let width = central_width(&gate);
+        let width = central_width(&gate, orbital);
         let y = detrend_apart(&t, &r, gate);
         let (y_lo, y_hi) = bounds(&y);
-        let orbital = r.iter().all(|&x| x >= ORBITAL_RANGE);
         let mut pass = Pass {
             orbital,
             idx,
@@ -150,13 +150,21 @@ fn bounds(y: &[f64]) -> (f64, f64) {
         .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)))
 }
 
-/// The central 99 % of a residual (m): a lone far photon must not widen it.
-fn central_width(y: &[f64]) -> f64 {
+/// The central 99 % of a residual (m), a lone far photon must not widen it; for a station's
+/// ranges (`orbital`) never below `NARROWEST_GATE`.
+fn central_width(y: &[f64], orbital: bool) -> f64 {
     let mut y = y.to_vec();
     y.sort_by(f64::total_cmp);
     let q = |f: f64| y[((y.len() - 1) as f64 * f) as usize];
-    (q(0.995) - q(0.005)).max(1e-6)
+    let floor = if orbital { NARROWEST_GATE } else { 1e-6 };
+    (q(0.995) - q(0.005)).max(floor)
 }
+
+/// The narrowest range gate (m) noise is taken to spread over. A station's filtered records
+/// are its signal alone, and the gate track through them leaves only the jitter: no noise is
+/// there to measure, and counting the signal as noise over centimetres would make every track
+/// chance. No station gates a single-photon detector this narrowly (67 ns, two-way).
+const NARROWEST_GATE: f64 = 10.0;
 
 /// The nearest a space object's range can be (m): no orbit lies below about 100 km. A smaller
 /// range is measured from somewhere else (a gate's start, a simulation's origin), where the
@@ -329,15 +337,21 @@ fn gate_track(t: &[f64], y: &[f64], block: usize, max_len: f64) -> Option<Piecew
     }
     // The motion must exceed the spread the block centres see: the gate's width for
     // mid-ranges, the signal's own spread for medians.
-    let (bt, bm, mut spread) = if crowd.0.len() >= 8 && 2 * crowd.0.len() >= mid.0.len() {
-        crowd
-    } else {
-        mid
-    };
+    let crowded = crowd.0.len() >= 8 && 2 * crowd.0.len() >= mid.0.len();
+    let (bt, bm, mut spread) = if crowded { crowd } else { mid };
     if bt.len() < 8 {
         return None;
     }
-    let g = fit_piecewise(&bt, &bm, None, Model::upto(3), 5)?;
+    // Mid-ranges of the ranges themselves (the first round) show the gate, which a station
+    // centres on an orbit's prediction: an orbit's range, which the squared model follows
+    // over a whole pass in one polynomial (see `fit`), where range polynomials need pieces,
+    // and pieces through noisy block centres wiggle by their noise. Crowded blocks follow the
+    // signal itself, and later rounds the residual, piece by piece.
+    let model = Model {
+        squared: !crowded && bm.iter().all(|&x| x >= ORBITAL_RANGE),
+        ..Model::upto(3)
+    };
+    let g = fit_piecewise(&bt, &bm, None, model, 5)?;
     let (lo, hi) = bt
         .iter()
         .map(|&x| g.eval(x))

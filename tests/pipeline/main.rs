@@ -28,6 +28,7 @@ mod products;
 mod properties;
 mod safety;
 mod scenes;
+mod sparse;
 mod study;
 mod twins;
 

@@ -1,0 +1,162 @@
+//! Sparse, long, orbit-curved passes as a 5-20 Hz station records them: a circular orbit's
+//! range from a station, a tracking gate centred on a biased prediction, returns of a few per
+//! cent, gaps in the signal, and noise spread over a gate of kilometres. The generator is
+//! written from the geometry here, apart from the simulator, and every scene is seeded.
+
+use super::*;
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Normal, Poisson};
+
+const GM: f64 = 3.986004418e14;
+const EARTH: f64 = 6.378137e6;
+
+/// One pass of the class.
+#[derive(Clone, Copy, Debug)]
+struct Orbit {
+    rate: f64,
+    duration: f64,
+    returns: f64,
+    alt_km: f64,
+    max_elev_deg: f64,
+    /// Closest approach, seconds from the pass's middle.
+    t_ca: f64,
+    gate: f64,
+    noise_per_s: f64,
+    jitter: f64,
+    time_bias: f64,
+    range_bias: f64,
+    /// A span without signal, seconds from the pass's middle.
+    gap: (f64, f64),
+}
+
+impl Orbit {
+    /// The range (m) from a station on a sphere to the circular orbit, `x` seconds from the
+    /// pass's middle: the orbit's plane passes the station at the central angle that puts the
+    /// highest elevation at `max_elev_deg`.
+    fn range(&self, x: f64) -> f64 {
+        let a = EARTH + 1e3 * self.alt_km;
+        let w = (GM / a.powi(3)).sqrt();
+        let e = self.max_elev_deg.to_radians();
+        let beta = (EARTH * e.cos() / a).acos() - e;
+        let th = w * (x - self.t_ca);
+        let (px, py, pz) = (
+            a * th.sin(),
+            a * th.cos() * beta.sin(),
+            a * th.cos() * beta.cos() - EARTH,
+        );
+        (px * px + py * py + pz * pz).sqrt()
+    }
+
+    /// Photons (in pulse order) and truth (1 signal, 0 noise).
+    fn simulate(&self, seed: u64) -> (Photons, Vec<u32>) {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let noise = Poisson::new(self.noise_per_s / self.rate).unwrap();
+        let jitter = Normal::new(0.0, self.jitter).unwrap();
+        let (mut photons, mut truth) = (Photons::default(), Vec::new());
+        let pulses = (self.duration * self.rate) as usize;
+        for k in 0..pulses {
+            let t = 40_000.0 + k as f64 / self.rate;
+            let x = k as f64 / self.rate - self.duration / 2.0;
+            let lo = self.range(x + self.time_bias) + self.range_bias - self.gate / 2.0;
+            let dark = x >= self.gap.0 && x < self.gap.1;
+            if !dark && rng.gen::<f64>() < self.returns {
+                let r = self.range(x) + jitter.sample(&mut rng);
+                if r >= lo && r < lo + self.gate {
+                    photons.push(t, r);
+                    truth.push(1);
+                }
+            }
+            let n = noise.sample(&mut rng) as usize;
+            for _ in 0..n {
+                photons.push(t, lo + self.gate * rng.gen::<f64>());
+            }
+            truth.resize(truth.len() + n, 0);
+        }
+        (photons, truth)
+    }
+
+    /// A pass drawn from the class: 5, 10 or 20 Hz; returns 1-10 %; 2-10 minutes; 500 to
+    /// 20 000 km; a gap of up to a third of the pass in most; gates of 0.5-3 km; noise of
+    /// 0.1-5 a second; prediction errors of up to 20 ms and 50 m.
+    fn drawn(seed: u64) -> Orbit {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let duration = rng.gen_range(120.0..600.0);
+        let gap_len = if rng.gen::<f64>() < 0.6 {
+            rng.gen_range(0.0..duration / 3.0)
+        } else {
+            0.0
+        };
+        let gap_from = rng.gen_range(-duration / 2.0..duration / 2.0 - gap_len);
+        Orbit {
+            rate: [5.0, 10.0, 20.0][rng.gen_range(0..3)],
+            duration,
+            returns: rng.gen_range(0.01..0.10),
+            alt_km: [500.0, 800.0, 1100.0, 1500.0, 3000.0, 6000.0, 20_000.0][rng.gen_range(0..7)],
+            max_elev_deg: rng.gen_range(20.0..85.0),
+            t_ca: rng.gen_range(-duration / 3.0..duration / 3.0),
+            gate: rng.gen_range(500.0..3000.0),
+            noise_per_s: rng.gen_range(0.1..5.0),
+            jitter: [0.01, 0.02, 0.05][rng.gen_range(0..3)],
+            time_bias: rng.gen_range(-0.02..0.02),
+            range_bias: rng.gen_range(-50.0..50.0),
+            gap: (gap_from, gap_from + gap_len),
+        }
+    }
+}
+
+/// The public `sparse_leo_pass` scene's class: 10 Hz, 300 s, 1100 km, 4 % returns, a 50 s
+/// gap, a 1 km gate, 0.45 noise photons a second.
+const LEO: Orbit = Orbit {
+    rate: 10.0,
+    duration: 300.0,
+    returns: 0.04,
+    alt_km: 1100.0,
+    max_elev_deg: 45.0,
+    t_ca: -20.0,
+    gate: 1000.0,
+    noise_per_s: 0.45,
+    jitter: 0.02,
+    time_bias: 0.008,
+    range_bias: -20.0,
+    gap: (-60.0, -10.0),
+};
+
+/// Passes of the 40 drawn (`Orbit::drawn`) found with F1 >= 0.95: 29 are.
+const FOUND: usize = 28;
+
+fn f1_of_orbit(o: &Orbit, seed: u64) -> (f64, usize) {
+    let (photons, truth) = o.simulate(seed);
+    let ex = extract(&photons, &Config::default(), &CpuVote).unwrap();
+    (classify(&truth, &ex.labels).f1, ex.tracks.len())
+}
+
+#[test]
+fn a_sparse_leo_pass_is_found() {
+    // About 100 signal photons among 150 noise photons over 300 s: few windows hold enough
+    // signal to vote, so the pass is found where the gate track through the noise is one
+    // smooth orbit's range and leaves the signal a smooth curve. On 8 of these 10 seeds the
+    // whole pass is found; on seeds 2 and 8 the part on one side of the gap only
+    // (docs/algorithm.md, section 16).
+    let whole: Vec<u64> = (1..=10)
+        .filter(|&seed| f1_of_orbit(&LEO, seed).0 >= 0.95)
+        .collect();
+    assert!(whole.len() >= 8, "found whole on seeds {whole:?} only");
+}
+
+#[test]
+fn most_passes_of_the_sparse_class_are_found_and_noise_alone_is_silent() {
+    // 40 passes drawn over the class; the bound sits below what the method reaches on these
+    // seeds (docs/algorithm.md, section 16, names the ones it misses and why).
+    let found = (0..40)
+        .filter(|&k| f1_of_orbit(&Orbit::drawn(1000 + k), k).0 >= 0.95)
+        .count();
+    assert!(found >= FOUND, "{found} of 40 sparse passes found");
+    for k in 0..50 {
+        let o = Orbit {
+            returns: 0.0,
+            ..Orbit::drawn(5000 + k)
+        };
+        let (_, n) = f1_of_orbit(&o, k);
+        assert_eq!(n, 0, "noise-only pass {k}: {n} targets");
+    }
+}
