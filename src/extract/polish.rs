@@ -5,7 +5,7 @@
 use crate::config::Config;
 use crate::extract::pass::Pass;
 use crate::extract::track::Track;
-use crate::fit::{fit_piecewise, in_range_model, Model, Piecewise, STRONG_EVIDENCE};
+use crate::fit::{fit_piecewise, in_range_model, Model, Piecewise, PASS_DEGREE, STRONG_EVIDENCE};
 use crate::stats::{chauvenet, f1_cut, mixture};
 
 /// The trajectory written out: each track refitted from the photons near it, weighted by their
@@ -28,7 +28,7 @@ pub(crate) fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Confi
         match most_likely(pass, track.fit.span(), &tries) {
             Some(best) => {
                 let (t, r, w) = &best.fitted;
-                track.fit = in_range_model(&best.fit, (t, r, w), cfg.max_degree);
+                track.fit = in_range_model(&best.fit, (t, r, w));
                 *members = best.members.clone();
             }
             // Too few photons near it to refit: the growth's fit, written in range.
@@ -36,7 +36,7 @@ pub(crate) fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Confi
                 let t: Vec<f64> = members.iter().map(|&i| pass.t[i]).collect();
                 let r: Vec<f64> = members.iter().map(|&i| pass.r[i]).collect();
                 let w = vec![1.0; t.len()];
-                track.fit = in_range_model(&track.fit, (&t, &r, &w), cfg.max_degree);
+                track.fit = in_range_model(&track.fit, (&t, &r, &w));
             }
         }
     }
@@ -62,9 +62,12 @@ const POLISH_ROUNDS: usize = 100;
 /// segments of at least `min_n` photons, until no fitted range moves by a hundredth of the
 /// spread; `None` where the first finds too few photons.
 fn polish_at(pass: &Pass, track: &Track, model: Model, min_n: usize) -> Option<Polished> {
+    // Over the whole pass the squared model may take every term an orbit's range needs, each
+    // on strong evidence: one polynomial then follows a pass that pieces of a few terms chop up.
     let model = Model {
         free: 0,
         evidence: STRONG_EVIDENCE,
+        orbit: PASS_DEGREE.saturating_sub(model.max),
         ..model
     };
     let span = track.fit.span();

@@ -17,7 +17,7 @@ use crate::extract::track_before_detect::grid::MAX_CELLS;
 use crate::extract::track_before_detect::nulls::Nulls;
 use crate::extract::track_before_detect::search::{dense, search, Search};
 use crate::extract::window::{vote, Window};
-use crate::fit::{fit_bic, Model, Piecewise, Segment};
+use crate::fit::{fit_bic, Model, Piecewise};
 use crate::photons::Photons;
 use crate::vote::spec::VoteBackend;
 
@@ -142,13 +142,7 @@ fn as_published(
             .map(|(&ti, &x)| (x - fit.poly.eval(ti)).abs())
             .fold(0.0, f64::max);
         tracks.push(Track {
-            fit: Piecewise {
-                segments: vec![Segment {
-                    t_start: a,
-                    t_end: b,
-                    fit,
-                }],
-            },
+            fit: Piecewise::single(a, b, fit),
             photons: seed.len(),
             sigma,
             rate: seed.len() as f64 / pass.pulses_in(a, b),

@@ -6,7 +6,7 @@ use crate::extract::judge::{explained, prune};
 use crate::extract::merge::merge_fragments;
 use crate::extract::pass::Pass;
 use crate::extract::track::Track;
-use crate::fit::{fit_bic, Piecewise, Segment};
+use crate::fit::{fit_bic, Piecewise};
 
 /// Rounds of refinement and pruning, at most: a track regrown after a cut can jump again.
 const SETTLE_ROUNDS: usize = 3;
@@ -26,13 +26,8 @@ pub(crate) fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg
         let whole = {
             let (t, r): (Vec<f64>, Vec<f64>) =
                 entry.0.iter().map(|&i| (pass.t[i], pass.r[i])).unzip();
-            fit_bic(&t, &r, None, pass.model(cfg.max_degree)).map(|fit| Piecewise {
-                segments: vec![Segment {
-                    t_start: t[0],
-                    t_end: t[t.len() - 1],
-                    fit,
-                }],
-            })
+            fit_bic(&t, &r, None, pass.model(cfg.max_degree))
+                .map(|fit| Piecewise::single(t[0], t[t.len() - 1], fit))
         };
         let regrown = |fit: &Piecewise, wide: f64| {
             let seed: Vec<usize> = (0..pass.len())

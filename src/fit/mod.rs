@@ -13,7 +13,7 @@ use nalgebra::{DMatrix, DVector};
 
 mod piecewise;
 
-pub use piecewise::{fit_piecewise, in_range_model, Piecewise, Segment};
+pub use piecewise::{fit_piecewise, in_range_model, Begins, Piecewise, Segment, WRITTEN_DEGREE};
 
 /// `sum coeffs[i] x^i` by Horner's rule: a trajectory segment of TRAJ.json, or a scenario's
 /// true polynomial, at `x = t - t0`.
@@ -285,12 +285,18 @@ const QR_BLOCK: usize = 4096;
 /// small margin), and a spurious term costs the ends of a trajectory most.
 pub const STRONG_EVIDENCE: f64 = 6.0;
 
-/// Degrees the squared model may take beyond the range model's largest. A pass's squared
+/// Degrees the squared model may take beyond the range model's largest in a track's pieces
+/// (a whole pass's trajectory may take more: `extract::polish`). A pass's squared
 /// range is a quadratic for a straight, uniform flight; the orbit's curvature and the
 /// Earth's turning add small terms of higher order, which over minutes reach centimetres
 /// (a 270 s MLRS Stella pass, its station's flags: squared quartic 1.6 cm RMS, quintic 1.26,
 /// sextic 1.19).
 const ORBIT_TERMS: usize = 2;
+
+/// The squared model's highest degree over a whole pass: over a 20-minute LEO pass the
+/// squared range's series needs about 10 terms to reach the millimetre (the orbit's angle swept
+/// is 0.6 rad about the pass's middle); more would only follow the noise.
+pub const PASS_DEGREE: usize = 14;
 
 /// The shortest span (s) that earns those terms. The squared quartic's coefficient is about
 /// `omega^2 v^2 / (6 R)` (orbital rate `omega`, speed `v`, range `R`): 4e-6 m/s^4 for a LEO
@@ -301,24 +307,27 @@ const ORBIT_SPAN: f64 = 20.0;
 /// Which polynomials a fit may take: any degree up to `free` by the smallest BIC, one above
 /// `free` (up to `max`) only where it beats the lower degrees' BIC by `evidence`; of each degree
 /// the range model, or (`squared`) the squared model where it fits much better. Over an
-/// orbital span (`ORBIT_SPAN`) the squared model may go `ORBIT_TERMS` degrees beyond `max`,
-/// each on strong evidence.
+/// orbital span (`ORBIT_SPAN`) the squared model may go `orbit` degrees beyond `max`, each on
+/// strong evidence.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     pub max: usize,
     pub free: usize,
     pub evidence: f64,
     pub squared: bool,
+    pub orbit: usize,
 }
 
 impl Model {
-    /// The range model, every degree up to `max` by the smallest BIC.
+    /// The range model, every degree up to `max` by the smallest BIC (`ORBIT_TERMS` beyond
+    /// it where the squared model is allowed).
     pub fn upto(max: usize) -> Model {
         Model {
             max,
             free: max,
             evidence: 0.0,
             squared: false,
+            orbit: ORBIT_TERMS,
         }
     }
 }
@@ -330,7 +339,7 @@ pub fn fit_bic(t: &[f64], r: &[f64], w: Option<&[f64]>, model: Model) -> Option<
         t.iter().fold(f64::MIN, |a, &b| a.max(b)) - t.iter().fold(f64::MAX, |a, &b| a.min(b));
     let top = model.max
         + if model.squared && span >= ORBIT_SPAN {
-            ORBIT_TERMS
+            model.orbit
         } else {
             0
         };
@@ -457,23 +466,51 @@ mod tests {
         assert!((f.poly.eval(40.0) - truth(40.0)).abs() < 1e-3);
         let range = fit_bic(&t, &r, None, Model::upto(3)).unwrap();
         assert!((range.rss / t.len() as f64).sqrt() > 1.0);
-        // Written out in range polynomials, it still follows the truth to 0.1 mm, and every
-        // photon is counted once.
-        let pw = Piecewise {
-            segments: vec![Segment {
-                t_start: t[0],
-                t_end: t[t.len() - 1],
-                fit: f,
-            }],
-        };
+        // Written out in range polynomials, it still follows the truth to 0.1 mm, in one piece
+        // over the minute, and every photon is counted once.
+        let pw = Piecewise::single(t[0], t[t.len() - 1], f);
         let w = vec![1.0; t.len()];
-        let out = in_range_model(&pw, (&t, &r, &w), 3);
-        assert!(out.segments.len() > 1);
+        let out = in_range_model(&pw, (&t, &r, &w));
+        assert_eq!(out.segments.len(), 1);
         assert!(out.segments.iter().all(|s| !s.fit.poly.squared));
         assert_eq!(out.segments.iter().map(|s| s.fit.n).sum::<usize>(), t.len());
         assert_eq!(out.span(), (t[0], t[t.len() - 1]));
         for &x in &t {
             assert!((out.eval(x) - truth(x)).abs() < 1.5e-4, "at {x}");
+        }
+    }
+
+    #[test]
+    fn a_whole_leo_pass_is_written_in_few_range_pieces_that_follow_it() {
+        // Straight motion at 7 km/s past 1000 km for 15 minutes: the range's branch points
+        // lie 143 s off closest approach, so no one range polynomial reaches over the pass,
+        // but a few of at most `WRITTEN_DEGREE` do, to 0.1 mm, each after the first saying so.
+        let truth = |x: f64| (1e6f64.powi(2) + (7e3 * x).powi(2)).sqrt();
+        let t: Vec<f64> = (0..9000).map(|k| -450.0 + k as f64 * 0.1).collect();
+        let r: Vec<f64> = t.iter().map(|&x| truth(x)).collect();
+        let model = Model {
+            squared: true,
+            ..Model::upto(3)
+        };
+        let f = fit_bic(&t, &r, None, model).unwrap();
+        let w = vec![1.0; t.len()];
+        let out = in_range_model(&Piecewise::single(t[0], t[t.len() - 1], f), (&t, &r, &w));
+        assert!(
+            (2..=4).contains(&out.segments.len()),
+            "{} pieces",
+            out.segments.len()
+        );
+        assert_eq!(out.segments[0].begins, Begins::First);
+        assert!(out.segments[1..].iter().all(|s| s.begins == Begins::Reach));
+        assert!(out
+            .segments
+            .iter()
+            .all(|s| s.fit.poly.degree() <= WRITTEN_DEGREE));
+        // The written coefficients themselves, as a reader of TRAJ.json evaluates them.
+        for (&x, &y) in t.iter().zip(&r).step_by(7) {
+            let s = out.segment(x);
+            let e = horner(&s.fit.poly.si_coeffs(), x - s.fit.poly.t0) - y;
+            assert!(e.abs() < 1.5e-4, "{e} m at {x} s");
         }
     }
 

@@ -1,7 +1,9 @@
 //! Piecewise fits: a segment halved while its residuals show structure the jitter alone cannot
 //! explain, and the same trajectory in the range model as it is written out.
 
-use super::{fit_bic, fit_poly, Fit, Model, Poly};
+use serde::{Deserialize, Serialize};
+
+use super::{fit_bic, Fit, Model, Nested, Poly};
 
 /// One piece of a piecewise fit, valid on `[t_start, t_end]`.
 #[derive(Clone, Debug)]
@@ -9,7 +11,31 @@ pub struct Segment {
     pub t_start: f64,
     pub t_end: f64,
     pub fit: Fit,
+    pub begins: Begins,
 }
+
+/// Why a segment begins where it does (TRAJ.json's `begins`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Begins {
+    /// It is its trajectory's first.
+    #[default]
+    First,
+    /// The data demand it: one fit over it and the segment before left structure in the
+    /// residuals that the jitter cannot explain (a manoeuvre, a gap the model cannot bridge,
+    /// a curve beyond its terms).
+    Misfit,
+    /// It carries on the segment before's fit, written out: no range polynomial of
+    /// `WRITTEN_DEGREE` follows that fit farther to a tenth of a millimetre.
+    Reach,
+}
+
+/// The highest degree of a written range polynomial. An orbit's range is analytic along the
+/// pass but has branch points off it, about `R_min / v` from closest approach, which bound how
+/// far one range polynomial reaches (unlike the squared range's); this many terms cover
+/// minutes of a LEO pass about closest approach and whole passes higher up, and in
+/// `(t - t0)^i` about a piece's middle their coefficients keep the range's digits.
+pub const WRITTEN_DEGREE: usize = 20;
 
 /// Consecutive segments in time order.
 #[derive(Clone, Debug, Default)]
@@ -18,6 +44,18 @@ pub struct Piecewise {
 }
 
 impl Piecewise {
+    /// One segment over `[t_start, t_end]`.
+    pub fn single(t_start: f64, t_end: f64, fit: Fit) -> Piecewise {
+        Piecewise {
+            segments: vec![Segment {
+                t_start,
+                t_end,
+                fit,
+                begins: Begins::First,
+            }],
+        }
+    }
+
     /// The segment covering `t`, or the nearest one (extrapolation).
     pub fn segment(&self, t: f64) -> &Segment {
         let i = self.segments.partition_point(|s| s.t_end < t);
@@ -64,11 +102,19 @@ pub fn fit_piecewise(
     min_n: usize,
 ) -> Option<Piecewise> {
     let mut segments = Vec::new();
-    split(t, r, w, (model, min_n.max(model.max + 2)), &mut segments);
+    let spec = (model, min_n.max(model.max + 2));
+    split(t, r, w, spec, Begins::First, &mut segments);
     (!segments.is_empty()).then_some(Piecewise { segments })
 }
 
-fn split(t: &[f64], r: &[f64], w: Option<&[f64]>, spec: (Model, usize), out: &mut Vec<Segment>) {
+fn split(
+    t: &[f64],
+    r: &[f64],
+    w: Option<&[f64]>,
+    spec: (Model, usize),
+    begins: Begins,
+    out: &mut Vec<Segment>,
+) {
     let (model, min_n) = spec;
     let Some(fit) = fit_bic(t, r, w, model) else {
         return;
@@ -83,8 +129,8 @@ fn split(t: &[f64], r: &[f64], w: Option<&[f64]>, spec: (Model, usize), out: &mu
         let cut = t.partition_point(|&x| x < mid);
         if misfit && cut >= min_n && n - cut >= min_n {
             let ws = |a: usize, b: usize| w.map(|w| &w[a..b]);
-            split(&t[..cut], &r[..cut], ws(0, cut), spec, out);
-            split(&t[cut..], &r[cut..], ws(cut, n), spec, out);
+            split(&t[..cut], &r[..cut], ws(0, cut), spec, begins, out);
+            split(&t[cut..], &r[cut..], ws(cut, n), spec, Begins::Misfit, out);
             return;
         }
     }
@@ -92,20 +138,21 @@ fn split(t: &[f64], r: &[f64], w: Option<&[f64]>, spec: (Model, usize), out: &mu
         t_start: t[0],
         t_end: t[n - 1],
         fit,
+        begins,
     });
 }
 
 /// The same trajectory in the range model only, as it is written out: each squared-model
-/// segment replaced by range polynomials of degree `max_deg` that follow it to within a tenth of
-/// a millimetre, halved until they do; each piece counts the fit's own photons `(t, r, w)` inside
-/// it and their residuals.
-pub fn in_range_model(p: &Piecewise, data: (&[f64], &[f64], &[f64]), max_deg: usize) -> Piecewise {
+/// segment replaced by the range polynomial of the lowest degree (up to `WRITTEN_DEGREE`) that
+/// follows it to within a tenth of a millimetre, halved until one does; each piece counts the
+/// fit's own photons `(t, r, w)` inside it and their residuals.
+pub fn in_range_model(p: &Piecewise, data: (&[f64], &[f64], &[f64])) -> Piecewise {
     let mut segments = Vec::new();
     for s in &p.segments {
         if s.fit.poly.squared {
             // Pieces are half-open, [a, b), but the last holds the segment's last photon.
             let end = s.t_end.next_up();
-            follow(&s.fit.poly, (s.t_start, end), data, max_deg, &mut segments);
+            follow(&s.fit.poly, (s.t_start, end), data, s.begins, &mut segments);
             if let Some(last) = segments.last_mut() {
                 last.t_end = s.t_end;
             }
@@ -120,30 +167,49 @@ fn follow(
     model: &Poly,
     (a, b): (f64, f64),
     data: (&[f64], &[f64], &[f64]),
-    max_deg: usize,
+    begins: Begins,
     out: &mut Vec<Segment>,
 ) {
-    const SAMPLES: usize = 64;
     const TOLERANCE: f64 = 1e-4;
-    let ts: Vec<f64> = (0..SAMPLES)
-        .map(|k| a + (b - a) * k as f64 / (SAMPLES - 1) as f64)
+    // Chebyshev points, dense at the ends where a polynomial strays first, and the
+    // midpoints between them to check it.
+    let samples = 4 * (WRITTEN_DEGREE + 1);
+    let ts: Vec<f64> = (0..samples)
+        .map(|k| {
+            let angle = std::f64::consts::PI * k as f64 / (samples - 1) as f64;
+            0.5 * (a + b) - 0.5 * (b - a) * angle.cos()
+        })
         .collect();
     let rs: Vec<f64> = ts.iter().map(|&x| model.eval(x)).collect();
-    let deg = if b - a > 1e-6 { max_deg } else { 0 };
-    let Some(mut fit) = fit_poly(&ts, &rs, None, deg, false) else {
-        return;
+    let between: Vec<f64> = ts.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+    let worst = |f: &Fit| {
+        (ts.iter().zip(&rs))
+            .map(|(&x, &y)| (f.poly.eval(x) - y).abs())
+            .chain(
+                between
+                    .iter()
+                    .map(|&x| (f.poly.eval(x) - model.eval(x)).abs()),
+            )
+            .fold(0.0, f64::max)
     };
-    let worst = ts
-        .iter()
-        .zip(&rs)
-        .map(|(&x, &y)| (fit.poly.eval(x) - y).abs())
-        .fold(0.0, f64::max);
-    if worst > TOLERANCE && b - a > 1e-3 {
-        let mid = 0.5 * (a + b);
-        follow(model, (a, mid), data, max_deg, out);
-        follow(model, (mid, b), data, max_deg, out);
-        return;
-    }
+    let top = if b - a > 1e-6 { WRITTEN_DEGREE } else { 0 };
+    let fits: Vec<Fit> = Nested::new(&ts, &rs, None, top, false)
+        .map(|q| (0..=top).filter_map(|d| q.fit(d, &ts, &rs, None)).collect())
+        .unwrap_or_default();
+    let fit = match fits.iter().position(|f| worst(f) <= TOLERANCE) {
+        Some(k) => fits[k].clone(),
+        None if b - a > 1e-3 => {
+            let mid = 0.5 * (a + b);
+            follow(model, (a, mid), data, begins, out);
+            follow(model, (mid, b), data, Begins::Reach, out);
+            return;
+        }
+        None => match fits.last() {
+            Some(f) => f.clone(),
+            None => return,
+        },
+    };
+    let mut fit = fit;
     let (t, r, w) = data;
     let inside: Vec<usize> = (0..t.len()).filter(|&i| a <= t[i] && t[i] < b).collect();
     fit.n = inside.len();
@@ -156,5 +222,6 @@ fn follow(
         t_start: a,
         t_end: b,
         fit,
+        begins,
     });
 }

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::extract::track::Track;
+use crate::fit::Begins;
 
 /// Runs `body` on a buffered temporary file in the target's folder, then renames it over
 /// `path`. On any error the temporary file is removed and `path` is untouched.
@@ -243,6 +244,10 @@ pub struct SegmentOut {
     pub coeffs: Vec<f64>,
     pub photons: usize,
     pub rms_m: f64,
+    /// Why the segment begins: its trajectory's first, where the data demand a new one
+    /// (`misfit`), or where the written range polynomial could reach no farther (`reach`).
+    #[serde(default)]
+    pub begins: Begins,
 }
 
 impl Trajectories {
@@ -265,6 +270,7 @@ impl Trajectories {
                         coeffs: s.fit.poly.si_coeffs(),
                         photons: s.fit.n,
                         rms_m: (s.fit.rss / s.fit.n.max(1) as f64).sqrt(),
+                        begins: s.begins,
                     })
                     .collect(),
             })

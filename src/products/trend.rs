@@ -9,16 +9,11 @@
 //! past the closest approach), its degree the one that best predicts each return from the
 //! others.
 
-use crate::fit::{fit_poly, Fit};
+use crate::fit::{fit_poly, Fit, PASS_DEGREE};
 
 /// Residuals beyond this many RMS are rejected, as the Herstmonceux recommendation does: a
 /// Gaussian signal loses 0.27 % of its returns, a noise return near the band is gone.
 pub const REJECT_SIGMA: f64 = 3.0;
-
-/// The highest degree of the trend. Over a 20-minute LEO pass the squared range's series
-/// needs about 10 terms to reach the millimetre (the orbit's angle swept is 0.6 rad about
-/// the pass's middle); more would only follow the noise.
-const MAX_DEGREE: usize = 14;
 
 /// Rejection rounds; each removes what the last fit shows up, and two or three suffice.
 const ROUNDS: usize = 20;
@@ -82,11 +77,11 @@ fn deleted(fit: &Fit, fitted: bool, t: f64, r: f64) -> f64 {
 /// deleted residuals, PRESS): a normal point is the trend's prediction at its epoch, and a
 /// trend too stiff leaves a curvature error in every bin that no averaging removes, where
 /// BIC's heavier price per term would accept one. The search stops two degrees past the
-/// best, so a dense pass costs a few fits, not `MAX_DEGREE`.
+/// best, so a dense pass costs a few fits, not `PASS_DEGREE`.
 fn by_prediction(t: &[f64], r: &[f64], squared: bool) -> Option<Fit> {
     let mut best: Option<(f64, Fit)> = None;
     let mut misses = 0;
-    for d in 1..=MAX_DEGREE {
+    for d in 1..=PASS_DEGREE {
         let Some(fit) = fit_poly(t, r, None, d, squared) else {
             break;
         };

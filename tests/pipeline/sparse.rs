@@ -160,3 +160,72 @@ fn most_passes_of_the_sparse_class_are_found_and_noise_alone_is_silent() {
         assert_eq!(n, 0, "noise-only pass {k}: {n} targets");
     }
 }
+
+#[test]
+fn a_dense_lageos_pass_is_one_segment_that_follows_its_orbit() {
+    // Ten minutes of a 1 kHz station on LAGEOS (5 900 km): 30 000 returns of 1 cm over one
+    // smooth orbit's range. The squared model takes the terms the orbit needs over the whole
+    // pass, and one range polynomial writes it out.
+    let o = Orbit {
+        rate: 1000.0,
+        duration: 600.0,
+        returns: 0.05,
+        alt_km: 5900.0,
+        max_elev_deg: 60.0,
+        t_ca: 0.0,
+        gate: 200.0,
+        noise_per_s: 20.0,
+        jitter: 0.01,
+        time_bias: 0.002,
+        range_bias: 5.0,
+        gap: (0.0, 0.0),
+    };
+    let (photons, truth) = o.simulate(3);
+    let ex = extract(&photons, &Config::default(), &CpuVote).unwrap();
+    assert!(classify(&truth, &ex.labels).f1 > 0.99);
+    assert_eq!(ex.tracks.len(), 1);
+    let fit = &ex.tracks[0].fit;
+    assert_eq!(fit.segments.len(), 1, "{} segments", fit.segments.len());
+    // The least-squares fit of the true model on 30 000 returns errs by about
+    // jitter * sqrt(terms / n), a tenth of a millimetre; the written trajectory within twice that.
+    let signal: Vec<usize> = (0..truth.len()).filter(|&i| truth[i] == 1).collect();
+    let rms = (signal.iter())
+        .map(|&i| {
+            let t = photons.t[i];
+            (fit.eval(t) - o.range(t - 40_000.0 - o.duration / 2.0)).powi(2)
+        })
+        .sum::<f64>()
+        / signal.len() as f64;
+    assert!(rms.sqrt() < 2e-4, "{} m from the orbit", rms.sqrt());
+}
+
+#[test]
+fn each_jason2_pass_is_one_smooth_trajectory_of_few_segments() {
+    // 18 passes of a satellite 1 336 km up, 4 to 9 minutes each, from 6 stations: a station
+    // fits each in one smooth curve; ours has at most 3 segments, each at the single-shot
+    // level, each after the first saying why it begins.
+    let dir = scratch("jason2-segments");
+    let frd = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/crd/jason2_20180105.frd");
+    let traj = dir.join("t.json");
+    let out = extract_cli(
+        &frd,
+        &dir.join("l.csv"),
+        &["--trajectories", traj.to_str().unwrap()],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let t = vbspc::io::output::Trajectories::read(&traj).unwrap();
+    assert_eq!(t.targets.len(), 18);
+    for target in &t.targets {
+        let s = &target.segments;
+        assert!(s.len() <= 3, "target {}: {} segments", target.id, s.len());
+        assert_eq!(s[0].begins, vbspc::fit::Begins::First);
+        assert!(s[1..].iter().all(|x| x.begins != vbspc::fit::Begins::First));
+        for x in s {
+            assert!(x.rms_m < 0.02, "target {}: {} m RMS", target.id, x.rms_m);
+        }
+    }
+}

@@ -120,13 +120,7 @@ fn a_curve_the_first_null_cannot_judge_is_judged_by_more() {
 
 /// The least-squares parabola through `(t, r)`, one segment over `span`.
 fn parabola_over((a, b): (f64, f64), t: &[f64], r: &[f64]) -> Piecewise {
-    Piecewise {
-        segments: vec![crate::fit::Segment {
-            t_start: a,
-            t_end: b,
-            fit: fit_poly(t, r, None, 2, false).unwrap(),
-        }],
-    }
+    Piecewise::single(a, b, fit_poly(t, r, None, 2, false).unwrap())
 }
 
 #[test]
