@@ -30,7 +30,7 @@ pub(crate) fn adopt(
         if seed.iter().filter(|&&i| claimed[i]).count() * 2 >= seed.len() {
             continue;
         }
-        let Some((members, track)) = grow(pass, &seed, w, cfg) else {
+        let Some((members, track)) = grow(pass, &seed, w, cfg, Some(&claimed)) else {
             continue;
         };
         // Judged without the end segments chance explains and the noise at its ends
@@ -114,7 +114,7 @@ pub(crate) fn contest(
     if n == 0 {
         return nulls.is_some() && adopt(pass, vec![seed], w, cfg, found, nulls);
     }
-    if let Some(regrown) = grow(pass, &seed, w, cfg) {
+    if let Some(regrown) = grow(pass, &seed, w, cfg, None) {
         if explained(pass, &regrown.1.fit, cfg) > explained(pass, &found[k].1.fit, cfg) {
             found[k] = regrown;
         }

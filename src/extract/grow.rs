@@ -10,11 +10,16 @@ use crate::stats::{band, chauvenet, ln_poisson_tail, mixture};
 /// the signal density beats the noise density (the mixture's posterior), refit; until nothing
 /// changes. The spread stays at the configured jitter while growing; once the track stands
 /// still it is fitted freely, and the band follows from it.
+///
+/// Given the photons of the tracks found so far (`claimed`), a growth whose members become
+/// mostly theirs stops: it has run onto a found track, which its adoption would refuse (on a
+/// dense pass a chance seed beside the track would otherwise regrow all of it).
 pub(crate) fn grow(
     pass: &Pass,
     seed: &[usize],
     w: f64,
     cfg: &Config,
+    claimed: Option<&[bool]>,
 ) -> Option<(Vec<usize>, Track)> {
     // A short stretch of track cannot tell a cubic from noise: allow one more degree for each
     // fourfold growth of the span beyond the window, and, once the span is past four windows,
@@ -127,7 +132,8 @@ pub(crate) fn grow(
         if alone(&next[k..], b) {
             next.truncate(k);
         }
-        if next.len() < cfg.max_degree + 2 {
+        let theirs = |c: &[bool]| next.iter().filter(|&&i| c[i]).count();
+        if next.len() < cfg.max_degree + 2 || claimed.is_some_and(|c| 2 * theirs(c) >= next.len()) {
             return None;
         }
         let grew = pass.t[next[0]] < a || pass.t[next[next.len() - 1]] > b;

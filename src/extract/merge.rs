@@ -52,7 +52,7 @@ pub(crate) fn merge_fragments(
                 if !tight(&union) && !trimmed_tight() {
                     continue;
                 }
-                if let Some(merged) = grow(pass, &union, w, cfg) {
+                if let Some(merged) = grow(pass, &union, w, cfg, None) {
                     found[a] = merged;
                     found.remove(b);
                     continue 'again;

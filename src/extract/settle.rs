@@ -33,7 +33,7 @@ pub(crate) fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg
             let seed: Vec<usize> = (0..pass.len())
                 .filter(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs() <= wide)
                 .collect();
-            grow(pass, &seed, w, cfg).map(|r| (explained(pass, &r.1.fit, cfg), r))
+            grow(pass, &seed, w, cfg, None).map(|r| (explained(pass, &r.1.fit, cfg), r))
         };
         // The track's own fit as refinement leaves it (the wider band starts from the better
         // of the first regrowth), and beside them, as it depends on neither, the whole curve.
