@@ -145,9 +145,10 @@ impl Fit {
 
 /// Weighted least squares of degree `deg`, of the range or (`squared`) of the squared model;
 /// `None` when there are too few points, the normal matrix is singular (all points at one
-/// epoch) or, for the squared model, a range is not positive. `rss` is in range units for both.
+/// epoch) or, for the squared model, a range is not positive. `rss` is in range units for both
+/// (in the squared model to within the residual over the range, `e / R`).
 pub fn fit_poly(t: &[f64], r: &[f64], w: Option<&[f64]>, deg: usize, squared: bool) -> Option<Fit> {
-    Nested::new(t, r, w, deg, squared)?.fit(deg, t, r, w)
+    Nested::new(t, r, w, deg, squared)?.fit(deg)
 }
 
 /// The QR factorisation of one weighted design matrix `[1, x, .., x^deg | target]`, which
@@ -158,6 +159,7 @@ struct Nested {
     t0: f64,
     scale: f64,
     r0: f64,
+    n: usize,
     w_sum: f64,
     squared: bool,
     deg: usize,
@@ -228,6 +230,7 @@ impl Nested {
             t0,
             scale,
             r0,
+            n,
             w_sum,
             squared,
             deg,
@@ -236,8 +239,8 @@ impl Nested {
     }
 
     /// The fit of degree `d <= deg` to the points the factorisation was made of.
-    fn fit(&self, d: usize, t: &[f64], r: &[f64], w: Option<&[f64]>) -> Option<Fit> {
-        let n = t.len();
+    fn fit(&self, d: usize) -> Option<Fit> {
+        let n = self.n;
         if n <= d || self.w_sum <= d as f64 {
             return None;
         }
@@ -263,9 +266,11 @@ impl Nested {
             cov_abs: inv.iter().map(|v| v.abs()).sum(),
             squared: self.squared,
         };
-        let wt = |i: usize| w.map_or(1.0, |w| w[i]);
-        let rss = (0..n)
-            .map(|i| wt(i) * (r[i] - poly.eval(t[i])).powi(2))
+        // The residual sum of squares is what the factorisation leaves below the fit's rows of
+        // `Q^T b`: no pass over the points. In the squared model that is u's weighted residual,
+        // which is the range's to within the residual over the range (e / R, 1e-8).
+        let rss = (m..=self.deg + 1)
+            .map(|k| tri[(k, self.deg + 1)].powi(2))
             .sum();
         Some(Fit {
             poly,
@@ -354,10 +359,10 @@ pub fn fit_bic(t: &[f64], r: &[f64], w: Option<&[f64]>, model: Model) -> Option<
     for d in 0..=top {
         let range = (range_qr.as_ref())
             .filter(|q| d <= q.deg)
-            .and_then(|q| q.fit(d, t, r, w));
+            .and_then(|q| q.fit(d));
         let squared = (squared_qr.as_ref())
             .filter(|q| d <= q.deg)
-            .and_then(|q| q.fit(d, t, r, w));
+            .and_then(|q| q.fit(d));
         // The squared model stands in for the range model of its degree on strong evidence
         // only: where the range is a polynomial, chance alone must not swap their extrapolations.
         let fit = match (range, squared) {

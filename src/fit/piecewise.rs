@@ -194,7 +194,7 @@ fn follow(
     };
     let top = if b - a > 1e-6 { WRITTEN_DEGREE } else { 0 };
     let fits: Vec<Fit> = Nested::new(&ts, &rs, None, top, false)
-        .map(|q| (0..=top).filter_map(|d| q.fit(d, &ts, &rs, None)).collect())
+        .map(|q| (0..=top).filter_map(|d| q.fit(d)).collect())
         .unwrap_or_default();
     let fit = match fits.iter().position(|f| worst(f) <= TOLERANCE) {
         Some(k) => fits[k].clone(),
