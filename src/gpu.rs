@@ -45,6 +45,15 @@ pub struct Gpu {
     lost: Arc<Mutex<Option<String>>>,
 }
 
+/// One dispatch of a chain (`Gpu::submit_chain`): its pipeline, uniform, read-only inputs and
+/// workgroups.
+pub struct Dispatch<'a> {
+    pub pipeline: &'a wgpu::ComputePipeline,
+    pub params: &'a [u8],
+    pub inputs: &'a [&'a [u8]],
+    pub groups: [u32; 3],
+}
+
 /// One submitted dispatch, waiting to be read back.
 pub struct Pending {
     readback: wgpu::Buffer,
@@ -220,6 +229,22 @@ impl Gpu {
         n_out: usize,
         groups: [u32; 3],
     ) -> Result<Pending> {
+        let one = Dispatch {
+            pipeline,
+            params,
+            inputs,
+            groups,
+        };
+        self.submit_chain(&[one], 0, n_out)
+    }
+
+    /// Dispatches in order, in one submission and one round trip, without waiting. Each binds
+    /// 0 = its `params` (uniform), 1.. = its `inputs` (read-only storage), then, where `shared`
+    /// is not 0, the chain's buffer of `shared` u32s (read-write storage, zeroed), which stays
+    /// on the device: one dispatch's results are the next one's input. The last also binds,
+    /// after those, the `n_out` u32 results (read-write storage, zeroed), which alone are read
+    /// back.
+    pub fn submit_chain(&self, chain: &[Dispatch], shared: usize, n_out: usize) -> Result<Pending> {
         let scope = Scope::push(&self.device);
         let init = |label: &str, bytes: &[u8], usage| {
             // A binding may not be empty.
@@ -235,13 +260,6 @@ impl Gpu {
                     usage,
                 })
         };
-        let mut bufs = vec![init("params", params, wgpu::BufferUsages::UNIFORM)];
-        bufs.extend(
-            inputs
-                .iter()
-                .map(|b| init("input", b, wgpu::BufferUsages::STORAGE)),
-        );
-        let size = (n_out.max(4) * 4) as u64;
         let buffer = |label: &str, size: u64, usage| {
             self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -251,21 +269,31 @@ impl Gpu {
             })
         };
         use wgpu::BufferUsages as U;
-        bufs.push(buffer("result", size, U::STORAGE | U::COPY_SRC));
+        let size = (n_out.max(4) * 4) as u64;
+        let resident = (shared > 0).then(|| buffer("shared", (shared * 4) as u64, U::STORAGE));
+        let result = buffer("result", size, U::STORAGE | U::COPY_SRC);
         let readback = buffer("readback", size, U::MAP_READ | U::COPY_DST);
-        let entries: Vec<wgpu::BindGroupEntry> = bufs
-            .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry {
-                binding: i as u32,
-                resource: b.as_entire_binding(),
+        let binds: Vec<wgpu::BindGroup> = (chain.iter().enumerate())
+            .map(|(k, d)| {
+                let mut bufs = vec![init("params", d.params, U::UNIFORM)];
+                bufs.extend(d.inputs.iter().map(|b| init("input", b, U::STORAGE)));
+                let own: Vec<&wgpu::Buffer> = (bufs.iter())
+                    .chain(&resident)
+                    .chain((k + 1 == chain.len()).then_some(&result))
+                    .collect();
+                let entries: Vec<wgpu::BindGroupEntry> = (own.iter().enumerate())
+                    .map(|(i, b)| wgpu::BindGroupEntry {
+                        binding: i as u32,
+                        resource: b.as_entire_binding(),
+                    })
+                    .collect();
+                self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: None,
+                    layout: &d.pipeline.get_bind_group_layout(0),
+                    entries: &entries,
+                })
             })
             .collect();
-        let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: None,
-            layout: &pipeline.get_bind_group_layout(0),
-            entries: &entries,
-        });
         let stamps = self.tick_ns.map(|_| {
             let set = self.device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("dispatch time"),
@@ -288,11 +316,13 @@ impl Gpu {
                     }
                 }),
             });
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
+            for (d, bind) in chain.iter().zip(&binds) {
+                pass.set_pipeline(d.pipeline);
+                pass.set_bind_group(0, bind, &[]);
+                pass.dispatch_workgroups(d.groups[0], d.groups[1], d.groups[2]);
+            }
         }
-        enc.copy_buffer_to_buffer(&bufs[bufs.len() - 1], 0, &readback, 0, size);
+        enc.copy_buffer_to_buffer(&result, 0, &readback, 0, size);
         if let Some((set, resolve, read)) = &stamps {
             enc.resolve_query_set(set, 0..2, resolve, 0);
             enc.copy_buffer_to_buffer(resolve, 0, read, 0, 16);

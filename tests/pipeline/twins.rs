@@ -123,33 +123,41 @@ fn hough_on_the_gpu_labels_as_on_the_cpu_published_and_refined() {
 
 #[test]
 #[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
-fn gpu_hough_accumulator_equals_cpu_accumulator() {
+fn gpu_hough_peak_equals_cpu_peak() {
+    // Random grids and photons; one of more photons than a dispatch takes (two chunks
+    // accumulate into the buffer on the device), and one whose photons all miss the grid (every
+    // cell ties at zero: the lowest wins).
     let gpu = gpu();
     let hough = GpuHough::on(gpu.gpu().clone()).unwrap();
-    for seed in 0..3 {
+    for seed in 0..5 {
         let mut next = lcg(100 + seed);
-        let n = 500 + next(3000) as usize;
+        let n = match seed {
+            3 => 65535 * 64 + 1000,
+            _ => 500 + next(3000) as usize,
+        };
         let u: Vec<i32> = (0..n).map(|_| next(2049) as i32 - 1024).collect();
         let y: Vec<i32> = (0..n).map(|_| next(20_000) as i32).collect();
+        let small = seed == 3;
         let p = HoughParams {
-            n_a: 20 + next(40) as u32,
-            n_b: 20 + next(40) as u32,
+            n_a: if small { 3 } else { 20 + next(40) as u32 },
+            n_b: if small { 3 } else { 20 + next(40) as u32 },
             n_c: 30 + next(60) as u32,
             n_photons: n as u32,
             a0: -(next(20_000) as i32),
             da: 50 + next(500) as i32,
             b0: -(next(20_000) as i32),
             db: 50 + next(500) as i32,
-            c0: next(3000) as i32,
+            c0: if seed == 4 {
+                1 << 30
+            } else {
+                next(3000) as i32
+            },
             cw: 20 + next(300) as i32,
             _pad: [0; 2],
         };
-        let cpu = CpuHough.accumulate(&p, &u, &y).unwrap();
-        assert!(
-            cpu.iter().any(|&v| v > 1),
-            "seed {seed}: a trivial accumulator"
-        );
-        assert_eq!(cpu, hough.accumulate(&p, &u, &y).unwrap(), "seed {seed}");
+        let cpu = CpuHough.peak(&p, &u, &y).unwrap();
+        assert_eq!(cpu.1 == 0, seed == 4, "seed {seed}: {cpu:?}");
+        assert_eq!(cpu, hough.peak(&p, &u, &y).unwrap(), "seed {seed}");
     }
 }
 

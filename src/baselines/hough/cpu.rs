@@ -2,8 +2,8 @@
 
 use rayon::prelude::*;
 
-use crate::baselines::hough::spec::{zeroed, HoughBackend, HoughParams};
-use crate::error::Result;
+use crate::baselines::hough::spec::{strongest, zeroed, HoughBackend, HoughParams};
+use crate::error::{Error, Result};
 
 /// The reference: curvature slabs in parallel, each owned by one thread (no atomics needed).
 pub struct CpuHough;
@@ -13,7 +13,15 @@ impl HoughBackend for CpuHough {
         "cpu".into()
     }
 
-    fn accumulate(&self, p: &HoughParams, u: &[i32], y: &[i32]) -> Result<Vec<u32>> {
+    fn peak(&self, p: &HoughParams, u: &[i32], y: &[i32]) -> Result<(usize, u32)> {
+        let acc = self.accumulate(p, u, y)?;
+        strongest(acc.into_iter().enumerate()).ok_or_else(|| Error::new("an empty Hough grid"))
+    }
+}
+
+impl CpuHough {
+    /// The accumulator, `(i * n_b + j) * n_c + k`, of the photons `(u, y)`.
+    pub fn accumulate(&self, p: &HoughParams, u: &[i32], y: &[i32]) -> Result<Vec<u32>> {
         let slab = p.n_b as usize * p.n_c as usize;
         let mut acc = zeroed(p)?;
         acc.par_chunks_mut(slab).enumerate().for_each(|(i, s)| {

@@ -1,22 +1,33 @@
-//! The GPU accumulator (`shaders/hough.wgsl`), the twin of `cpu`.
+//! The GPU accumulator (`shaders/hough.wgsl`) and its strongest cell (`shaders/hough_peak.wgsl`),
+//! the twin of `cpu`: the photons' chunks accumulate into one buffer that stays on the device,
+//! a reduction finds each workgroup's strongest cell, and only those few cells are read back.
 
-use crate::baselines::hough::spec::{zeroed, HoughBackend, HoughParams};
+use crate::baselines::hough::spec::{strongest, HoughBackend, HoughParams};
 use crate::error::{Error, Result};
-use crate::gpu::Gpu;
+use crate::gpu::{Dispatch, Gpu};
 
 /// The accumulator shader's source, also validated by naga in a test that needs no GPU.
 pub const HOUGH_WGSL: &str = include_str!("../../../shaders/hough.wgsl");
+/// The strongest-cell reduction's source, validated likewise.
+pub const HOUGH_PEAK_WGSL: &str = include_str!("../../../shaders/hough_peak.wgsl");
 
-/// The accumulator on the GPU, with atomics; photons in chunks of at most 65535 workgroups.
+/// Photons a dispatch of the accumulator takes: 65535 workgroups of 64.
+const CHUNK: usize = 65535 * 64;
+/// The reduction's workgroups (of 256 lanes), at most: their winners are what is read back.
+const PEAK_GROUPS: usize = 256;
+
+/// The accumulator on the GPU, with atomics, and its strongest cell found there.
 pub struct GpuHough {
     gpu: Gpu,
-    pipeline: wgpu::ComputePipeline,
+    accumulate: wgpu::ComputePipeline,
+    peak: wgpu::ComputePipeline,
 }
 
 impl GpuHough {
     pub fn on(gpu: Gpu) -> Result<GpuHough> {
         Ok(GpuHough {
-            pipeline: gpu.pipeline("hough.wgsl", HOUGH_WGSL, "accumulate")?,
+            accumulate: gpu.pipeline("hough.wgsl", HOUGH_WGSL, "accumulate")?,
+            peak: gpu.pipeline("hough_peak.wgsl", HOUGH_PEAK_WGSL, "peak")?,
             gpu,
         })
     }
@@ -27,7 +38,7 @@ impl HoughBackend for GpuHough {
         format!("gpu ({})", self.gpu.adapter().name)
     }
 
-    fn accumulate(&self, p: &HoughParams, u: &[i32], y: &[i32]) -> Result<Vec<u32>> {
+    fn peak(&self, p: &HoughParams, u: &[i32], y: &[i32]) -> Result<(usize, u32)> {
         let bytes = p.cells() as u64 * 4;
         if bytes > self.gpu.max_binding {
             return Err(Error::new(format!(
@@ -36,23 +47,39 @@ impl HoughBackend for GpuHough {
                 self.gpu.max_binding >> 20
             )));
         }
-        const CHUNK: usize = 65535 * 64;
-        let mut acc = zeroed(p)?;
-        for (u, y) in u.chunks(CHUNK).zip(y.chunks(CHUNK)) {
-            let mut q = *p;
-            q.n_photons = u.len() as u32;
-            let pending = self.gpu.submit(
-                &self.pipeline,
-                bytemuck::bytes_of(&q),
-                &[bytemuck::cast_slice(u), bytemuck::cast_slice(y)],
-                p.cells(),
-                [(u.len() as u32).div_ceil(64), p.n_a, 1],
-            )?;
-            for (a, v) in acc.iter_mut().zip(self.gpu.finish(pending)?) {
-                *a += v;
-            }
-        }
-        Ok(acc)
+        let chunks: Vec<(HoughParams, [&[u8]; 2])> = (u.chunks(CHUNK).zip(y.chunks(CHUNK)))
+            .map(|(u, y)| {
+                let q = HoughParams {
+                    n_photons: u.len() as u32,
+                    ..*p
+                };
+                (q, [bytemuck::cast_slice(u), bytemuck::cast_slice(y)])
+            })
+            .collect();
+        let groups = p.cells().div_ceil(256).clamp(1, PEAK_GROUPS);
+        let reduce: [u32; 4] = [p.cells() as u32, 0, 0, 0];
+        let mut chain: Vec<Dispatch> = (chunks.iter())
+            .map(|(q, inputs)| Dispatch {
+                pipeline: &self.accumulate,
+                params: bytemuck::bytes_of(q),
+                inputs,
+                groups: [(q.n_photons).div_ceil(64), p.n_a, 1],
+            })
+            .collect();
+        chain.push(Dispatch {
+            pipeline: &self.peak,
+            params: bytemuck::bytes_of(&reduce),
+            inputs: &[],
+            groups: [groups as u32, 1, 1],
+        });
+        let best = self
+            .gpu
+            .finish(self.gpu.submit_chain(&chain, p.cells(), 2 * groups)?)?;
+        // A workgroup that visited no cell wrote u32::MAX as its cell.
+        let cells = (best.chunks(2))
+            .filter(|w| w[1] != u32::MAX)
+            .map(|w| (w[1] as usize, w[0]));
+        strongest(cells).ok_or_else(|| Error::new("the GPU's Hough reduction found no cell"))
     }
 }
 
@@ -61,7 +88,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_hough_shader_parses_and_validates() {
+    fn the_hough_shaders_parse_and_validate() {
         crate::gpu::validate_wgsl(HOUGH_WGSL);
+        crate::gpu::validate_wgsl(HOUGH_PEAK_WGSL);
     }
 }

@@ -120,12 +120,7 @@ fn seeds(
     while out.len() < cfg.max_targets && left.len() >= 2 * (cfg.max_degree + 2) {
         let us: Vec<i32> = left.iter().map(|&i| u[i]).collect();
         let ys: Vec<i32> = left.iter().map(|&i| y[i]).collect();
-        let acc = backend.accumulate(&p, &us, &ys)?;
-        let (cell, &peak) = acc
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(&a.0)))
-            .expect("a grid has cells");
+        let (cell, peak) = backend.peak(&p, &us, &ys)?;
         let mu = left.len() as f64 / p.n_c as f64;
         if ln_poisson_tail(peak as u64, mu) >= cfg.false_alarm.ln() - ln_cells {
             break;

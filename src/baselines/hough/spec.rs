@@ -39,11 +39,17 @@ impl HoughParams {
     }
 }
 
-/// Where the accumulator is filled.
+/// Where the accumulator is filled and its strongest cell found.
 pub trait HoughBackend: Sync {
     fn name(&self) -> String;
-    /// The accumulator, `(i * n_b + j) * n_c + k`, of the photons `(u, y)`.
-    fn accumulate(&self, p: &HoughParams, u: &[i32], y: &[i32]) -> Result<Vec<u32>>;
+    /// The strongest cell of the accumulator of the photons `(u, y)`, whose cells are
+    /// `(i * n_b + j) * n_c + k`, and its count: the largest count, the lowest cell on ties.
+    fn peak(&self, p: &HoughParams, u: &[i32], y: &[i32]) -> Result<(usize, u32)>;
+}
+
+/// The strongest of `(cell, count)` candidates, as [`HoughBackend::peak`] defines it.
+pub fn strongest(cells: impl Iterator<Item = (usize, u32)>) -> Option<(usize, u32)> {
+    cells.max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
 }
 
 /// An accumulator of zeros, its allocation failing as an error (the grid's size follows the
