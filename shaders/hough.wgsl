@@ -28,6 +28,29 @@ fn floor_div(a: i32, b: i32) -> i32 {
     return select(q, q - 1, (a % b != 0) && (a < 0));
 }
 
+// The intercept bin of slope cell `j` for a photon at `up` whose curvature term is taken off.
+fn bin(curved: i32, up: i32, j: u32) -> i32 {
+    let b = params.b0 + i32(j) * params.db;
+    return floor_div(curved - ((b * up) >> 10u) - params.c0, params.cw);
+}
+
+// The first slope cell from which `k >= edge` (rising: the bin grows with the slope) or
+// `k < edge` (falling) holds, by bisection: `HoughParams::slopes`.
+fn first(curved: i32, up: i32, edge: i32, rising: bool) -> u32 {
+    var lo = 0u;
+    var hi = params.n_b;
+    while (lo < hi) {
+        let mid = lo + (hi - lo) / 2u;
+        let k = bin(curved, up, mid);
+        if (select((k < edge), (k >= edge), rising)) {
+            hi = mid;
+        } else {
+            lo = mid + 1u;
+        }
+    }
+    return lo;
+}
+
 @compute @workgroup_size(64)
 fn accumulate(@builtin(global_invocation_id) gid: vec3<u32>) {
     let p = gid.x;
@@ -39,11 +62,14 @@ fn accumulate(@builtin(global_invocation_id) gid: vec3<u32>) {
     let a = params.a0 + i32(i) * params.da;
     // `>>` on i32 is arithmetic: floor division by 1024, as in Rust.
     let curved = y[p] - ((((a * up) >> 10u) * up) >> 10u);
-    for (var j = 0u; j < params.n_b; j++) {
-        let b = params.b0 + i32(j) * params.db;
-        let k = floor_div(curved - ((b * up) >> 10u) - params.c0, params.cw);
-        if (k >= 0 && k < i32(params.n_c)) {
-            atomicAdd(&acc[(i * params.n_b + j) * params.n_c + u32(k)], 1u);
-        }
+    // The bin moves monotonically with the slope, so the slopes that land inside the
+    // intercept range are one run (`HoughParams::slopes`).
+    let n_c = i32(params.n_c);
+    let rising = up < 0;
+    let start = first(curved, up, select(n_c, 0, rising), rising);
+    let end = first(curved, up, select(0, n_c, rising), rising);
+    for (var j = start; j < end; j++) {
+        let k = bin(curved, up, j);
+        atomicAdd(&acc[(i * params.n_b + j) * params.n_c + u32(k)], 1u);
     }
 }

@@ -26,7 +26,7 @@ impl CpuHough {
         let mut acc = zeroed(p)?;
         acc.par_chunks_mut(slab).enumerate().for_each(|(i, s)| {
             for (&u, &y) in u.iter().zip(y) {
-                for j in 0..p.n_b {
+                for j in p.slopes(i as u32, u, y) {
                     if let Some(k) = p.bin(i as u32, j, u, y) {
                         s[j as usize * p.n_c as usize + k] += 1;
                     }
@@ -63,6 +63,36 @@ mod tests {
         let total: usize = acc.iter().map(|&v| v as usize).sum();
         assert_eq!(total, 2 * 21 * 21 - missing(&p));
         assert_eq!(acc[(8 * 21 + 13) * 11 + 5], 2);
+    }
+
+    #[test]
+    fn the_slopes_bisected_are_every_slope_a_photon_votes_in_and_only_those() {
+        let p = HoughParams {
+            n_a: 9,
+            n_b: 41,
+            n_c: 13,
+            n_photons: 0,
+            a0: -4000,
+            da: 1000,
+            b0: -4000,
+            db: 200,
+            c0: 100,
+            cw: 150,
+            _pad: [0; 2],
+        };
+        let mut seed = 11u64;
+        for _ in 0..2000 {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+            let u = ((seed >> 33) % 2049) as i32 - 1024;
+            let y = ((seed >> 13) % 4000) as i32 - 1000;
+            for i in 0..p.n_a {
+                let votes: Vec<u32> = (0..p.n_b)
+                    .filter(|&j| p.bin(i, j, u, y).is_some())
+                    .collect();
+                let run: Vec<u32> = p.slopes(i, u, y).collect();
+                assert_eq!(votes, run, "u {u} y {y} i {i}");
+            }
+        }
     }
 
     /// Votes that fall outside the intercept range, for the two test photons.

@@ -39,6 +39,42 @@ impl HoughParams {
     }
 }
 
+impl HoughParams {
+    /// The slope cells `j` whose bin (`bin`) photon `(u, y)` lands inside in curvature cell
+    /// `i`: the bin moves monotonically with `j` (`(B U) >> 10` grows with `B` for `U >= 0`,
+    /// falls for `U < 0`, and no product leaves `i32`: `|A|, |B| <= 2^19`, `|U| <= 2^10`), so
+    /// they are one run, found by bisection; the others would cost a division each for nothing.
+    pub fn slopes(&self, i: u32, u: i32, y: i32) -> std::ops::Range<u32> {
+        let k = |j: u32| {
+            let a = self.a0 + i as i32 * self.da;
+            let b = self.b0 + j as i32 * self.db;
+            floor_div(
+                y - ((((a * u) >> 10) * u) >> 10) - ((b * u) >> 10) - self.c0,
+                self.cw,
+            )
+        };
+        let n_c = self.n_c as i32;
+        // The first slope at which `past` holds, `past` false then true along the slopes.
+        let first = |past: &dyn Fn(i32) -> bool| {
+            let (mut lo, mut hi) = (0u32, self.n_b);
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if past(k(mid)) {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            lo
+        };
+        if u >= 0 {
+            first(&|k| k < n_c)..first(&|k| k < 0)
+        } else {
+            first(&|k| k >= 0)..first(&|k| k >= n_c)
+        }
+    }
+}
+
 /// Where the accumulator is filled and its strongest cell found.
 pub trait HoughBackend: Sync {
     fn name(&self) -> String;
