@@ -27,10 +27,13 @@ const WG: u32 = 64u;
 // `vote`: score and rank per anchor. `histograms`: 2 * n_bins counts per anchor.
 @group(0) @binding(5) var<storage, read_write> result: array<u32>;
 
-// Two sides of MAX_BINS (src/vote/spec.rs) bins and, once summed, their triangle sums at
-// bins -1 ..= n_bins (the only ones that can be nonzero): 16.4 KiB of the 32 KiB a
+// Two sides of `n_bins` bins and, once summed, their triangle sums at bins -1 ..= n_bins (the
+// only ones that can be nonzero): 2 (n_bins + 2) counts. The pipeline sets the length for the
+// largest `n_bins` it serves (`src/vote/gpu.rs`), so a small histogram leaves the rest of the
+// workgroup memory to other workgroups; at MAX_BINS (src/vote/spec.rs) 16.4 KiB of the 32 KiB a
 // workgroup may hold.
-var<workgroup> hist: array<atomic<u32>, 4100>;
+override HIST: u32 = 4100u;
+var<workgroup> hist: array<atomic<u32>, HIST>;
 var<workgroup> best_s: array<u32, 64>;
 var<workgroup> best_r: array<u32, 64>;
 // Each side's largest triangle sum: an upper bound on the anchor's score.

@@ -185,12 +185,14 @@ impl Gpu {
             .map(|_| self.device_ns.load(Ordering::Relaxed) as f64 * 1e-9)
     }
 
-    /// The compute pipeline of `entry` in the WGSL `source`.
+    /// The compute pipeline of `entry` in the WGSL `source`, its `override` constants set to
+    /// `constants` (name, value).
     pub fn pipeline(
         &self,
         label: &str,
         source: &str,
         entry: &str,
+        constants: &[(&str, f64)],
     ) -> Result<wgpu::ComputePipeline> {
         let scope = Scope::push(&self.device);
         let module = self
@@ -206,7 +208,10 @@ impl Gpu {
                 layout: None,
                 module: &module,
                 entry_point: Some(entry),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants,
+                    ..Default::default()
+                },
                 cache: None,
             });
         scope.pop().map_err(|e| {

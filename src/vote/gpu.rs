@@ -9,7 +9,7 @@ use std::collections::VecDeque;
 
 use crate::error::{Error, Result};
 use crate::gpu::Gpu;
-use crate::vote::spec::{VoteBackend, VoteInput, VoteOutput, VoteParams};
+use crate::vote::spec::{VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS};
 
 /// The vote shader's source, also validated by naga in a test that needs no GPU.
 pub const VOTE_WGSL: &str = include_str!("../../shaders/vote.wgsl");
@@ -18,11 +18,16 @@ pub const VOTE_WGSL: &str = include_str!("../../shaders/vote.wgsl");
 /// set-up is paid a few thousand times, not once per anchor.
 const WORKGROUPS: u32 = 4096;
 
+/// The velocity bins (per side) each pipeline's workgroup histogram holds: a vote takes the
+/// smallest that holds its `n_bins`, so a small histogram claims a fraction of the workgroup
+/// memory that a `MAX_BINS` one would (16.4 KiB), and more workgroups fit a compute unit.
+const CAPACITIES: [u32; 3] = [256, 1024, MAX_BINS];
+
 /// The `VoteKernel` on a `Gpu`.
 pub struct GpuVote {
     gpu: Gpu,
-    vote: wgpu::ComputePipeline,
-    histograms: wgpu::ComputePipeline,
+    /// Per capacity of `CAPACITIES`: the `vote` and `histograms` entry points.
+    pipelines: Vec<(wgpu::ComputePipeline, wgpu::ComputePipeline)>,
 }
 
 impl GpuVote {
@@ -32,11 +37,23 @@ impl GpuVote {
     }
 
     pub fn on(gpu: Gpu) -> Result<GpuVote> {
-        Ok(GpuVote {
-            vote: gpu.pipeline("vote.wgsl", VOTE_WGSL, "vote")?,
-            histograms: gpu.pipeline("vote.wgsl", VOTE_WGSL, "histograms")?,
-            gpu,
-        })
+        let pipelines = (CAPACITIES.iter())
+            .map(|&cap| {
+                // Two sides and, once summed, the triangle sums at -1 ..= n_bins: see the shader.
+                let hist = [("HIST", 2.0 * (cap as f64 + 2.0))];
+                Ok((
+                    gpu.pipeline("vote.wgsl", VOTE_WGSL, "vote", &hist)?,
+                    gpu.pipeline("vote.wgsl", VOTE_WGSL, "histograms", &hist)?,
+                ))
+            })
+            .collect::<Result<_>>()?;
+        Ok(GpuVote { pipelines, gpu })
+    }
+
+    /// The pipelines of the smallest capacity that holds `n_bins`.
+    fn sized(&self, n_bins: u32) -> &(wgpu::ComputePipeline, wgpu::ComputePipeline) {
+        let k = CAPACITIES.iter().position(|&c| n_bins <= c);
+        &self.pipelines[k.unwrap_or(CAPACITIES.len() - 1)]
     }
 
     pub fn gpu(&self) -> &Gpu {
@@ -106,7 +123,8 @@ impl GpuVote {
     /// Both histograms of every anchor, `2 * n_bins` counts each: for holding the GPU's
     /// accumulation equal to `vote::anchor_histograms` in tests.
     pub fn histograms(&self, params: &VoteParams, input: &VoteInput) -> Result<Vec<u32>> {
-        self.run(&self.histograms, params, input, 2 * params.n_bins as usize)
+        let pipeline = &self.sized(params.n_bins).1;
+        self.run(pipeline, params, input, 2 * params.n_bins as usize)
     }
 }
 
@@ -116,7 +134,7 @@ impl VoteBackend for GpuVote {
     }
 
     fn vote(&self, params: &VoteParams, input: &VoteInput) -> Result<VoteOutput> {
-        let flat = self.run(&self.vote, params, input, 2)?;
+        let flat = self.run(&self.sized(params.n_bins).0, params, input, 2)?;
         let (score, rank) = flat.chunks_exact(2).map(|c| (c[0], c[1])).unzip();
         Ok(VoteOutput { score, rank })
     }

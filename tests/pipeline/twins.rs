@@ -22,17 +22,40 @@ fn gpu_votes_equal_cpu_votes_bit_for_bit() {
                 "votes differ, seed {seed}, floor {floor}"
             );
         }
-        let nb = 2 * p.n_bins as usize;
-        let on_gpu = gpu.histograms(&p, &input).unwrap();
-        let mut h = vec![0u32; nb];
-        for a in 0..input.anchor.len() {
-            anchor_histograms(&p, &input, a, &mut h);
-            assert_eq!(
-                &on_gpu[a * nb..(a + 1) * nb],
-                &h[..],
-                "histograms differ, seed {seed}, anchor {a}"
-            );
-        }
+        same_histograms(&gpu, &p, &input, &format!("seed {seed}"));
+    }
+}
+
+/// The GPU's histograms of every anchor equal the reference loop's.
+fn same_histograms(gpu: &GpuVote, p: &VoteParams, input: &VoteInput, what: &str) {
+    let nb = 2 * p.n_bins as usize;
+    let on_gpu = gpu.histograms(p, input).unwrap();
+    let mut h = vec![0u32; nb];
+    for a in 0..input.anchor.len() {
+        anchor_histograms(p, input, a, &mut h);
+        assert_eq!(
+            &on_gpu[a * nb..(a + 1) * nb],
+            &h[..],
+            "histograms differ, {what}, anchor {a}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
+fn gpu_votes_equal_cpu_votes_at_each_edge_of_the_histogram_pipelines() {
+    // The pipelines' workgroup histograms hold 256, 1024 and MAX_BINS bins a side: each edge,
+    // and one bin pair past it, where the next pipeline takes over.
+    let gpu = gpu();
+    let (p, input) = random_input(21, 1500);
+    for n_bins in [2, 256, 258, 1024, 1026, MAX_BINS] {
+        let p = VoteParams { n_bins, ..p };
+        assert_eq!(
+            gpu.vote(&p, &input).unwrap(),
+            CpuVote.vote(&p, &input).unwrap(),
+            "votes differ, n_bins {n_bins}"
+        );
+        same_histograms(&gpu, &p, &input, &format!("n_bins {n_bins}"));
     }
 }
 

@@ -26,8 +26,8 @@ pub struct GpuHough {
 impl GpuHough {
     pub fn on(gpu: Gpu) -> Result<GpuHough> {
         Ok(GpuHough {
-            accumulate: gpu.pipeline("hough.wgsl", HOUGH_WGSL, "accumulate")?,
-            peak: gpu.pipeline("hough_peak.wgsl", HOUGH_PEAK_WGSL, "peak")?,
+            accumulate: gpu.pipeline("hough.wgsl", HOUGH_WGSL, "accumulate", &[])?,
+            peak: gpu.pipeline("hough_peak.wgsl", HOUGH_PEAK_WGSL, "peak", &[])?,
             gpu,
         })
     }
