@@ -148,11 +148,18 @@ fn split(
 /// fit's own photons `(t, r, w)` inside it and their residuals.
 pub fn in_range_model(p: &Piecewise, data: (&[f64], &[f64], &[f64])) -> Piecewise {
     let mut segments = Vec::new();
+    let photons = InTime::new(data);
     for s in &p.segments {
         if s.fit.poly.squared {
             // Pieces are half-open, [a, b), but the last holds the segment's last photon.
             let end = s.t_end.next_up();
-            follow(&s.fit.poly, (s.t_start, end), data, s.begins, &mut segments);
+            follow(
+                &s.fit.poly,
+                (s.t_start, end),
+                &photons,
+                s.begins,
+                &mut segments,
+            );
             if let Some(last) = segments.last_mut() {
                 last.t_end = s.t_end;
             }
@@ -163,13 +170,39 @@ pub fn in_range_model(p: &Piecewise, data: (&[f64], &[f64], &[f64])) -> Piecewis
     Piecewise { segments }
 }
 
-fn follow(
-    model: &Poly,
-    (a, b): (f64, f64),
-    data: (&[f64], &[f64], &[f64]),
-    begins: Begins,
-    out: &mut Vec<Segment>,
-) {
+/// A fit's photons `(t, r, w)` with their time order, so that a piece finds its own by
+/// bisection, however many pieces there are.
+struct InTime<'a> {
+    t: &'a [f64],
+    r: &'a [f64],
+    w: &'a [f64],
+    order: Vec<usize>,
+    times: Vec<f64>,
+}
+
+impl<'a> InTime<'a> {
+    fn new((t, r, w): (&'a [f64], &'a [f64], &'a [f64])) -> InTime<'a> {
+        let mut order: Vec<usize> = (0..t.len()).collect();
+        order.sort_by(|&i, &j| t[i].total_cmp(&t[j]));
+        let times = order.iter().map(|&i| t[i]).collect();
+        InTime {
+            t,
+            r,
+            w,
+            order,
+            times,
+        }
+    }
+
+    /// The photons in `[a, b)`.
+    fn inside(&self, a: f64, b: f64) -> &[usize] {
+        let lo = self.times.partition_point(|&x| x < a);
+        let hi = self.times.partition_point(|&x| x < b);
+        &self.order[lo..hi.max(lo)]
+    }
+}
+
+fn follow(model: &Poly, (a, b): (f64, f64), data: &InTime, begins: Begins, out: &mut Vec<Segment>) {
     const TOLERANCE: f64 = 1e-4;
     // Chebyshev points, dense at the ends where a polynomial strays first, and the
     // midpoints between them to check it.
@@ -210,8 +243,8 @@ fn follow(
         },
     };
     let mut fit = fit;
-    let (t, r, w) = data;
-    let inside: Vec<usize> = (0..t.len()).filter(|&i| a <= t[i] && t[i] < b).collect();
+    let (t, r, w) = (data.t, data.r, data.w);
+    let inside = data.inside(a, b);
     fit.n = inside.len();
     fit.w_sum = inside.iter().map(|&i| w[i]).sum();
     fit.rss = inside
