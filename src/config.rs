@@ -27,7 +27,8 @@ pub struct Config {
     pub min_pulses: f64,
     /// Curvature (acceleration) offsets searched, in velocity bins.
     pub max_curv: u32,
-    /// Largest polynomial degree of a trajectory segment.
+    /// Largest range-model degree of a growth's segment and of a polish try (an orbital pass's
+    /// squared model and written curve may take more).
     pub max_degree: usize,
     /// Most targets reported per pass.
     pub max_targets: usize,

@@ -49,7 +49,7 @@ pub struct RunArgs {
     /// Photon pairs one vote may cost before the window stops doubling.
     #[arg(long, default_value_t = Config::default().max_pairs)]
     max_pairs: f64,
-    /// Largest polynomial degree per trajectory segment.
+    /// Largest range-model degree of a track's pieces while it grows (an orbit's written curve may take more)
     #[arg(long, default_value_t = Config::default().max_degree)]
     max_degree: usize,
     /// Chance probability at which a photon's vote makes it a core point.
