@@ -54,6 +54,13 @@ pub struct Dispatch<'a> {
     pub groups: [u32; 3],
 }
 
+/// What a chain of dispatches reads back (`Gpu::submit_chain`): the last one's results, this
+/// many u32s, or the chain's shared buffer itself.
+pub enum Readback {
+    Results(usize),
+    Shared,
+}
+
 /// One submitted dispatch, waiting to be read back.
 pub struct Pending {
     readback: wgpu::Buffer,
@@ -240,16 +247,21 @@ impl Gpu {
             inputs,
             groups,
         };
-        self.submit_chain(&[one], 0, n_out)
+        self.submit_chain(&[one], 0, Readback::Results(n_out))
     }
 
     /// Dispatches in order, in one submission and one round trip, without waiting. Each binds
     /// 0 = its `params` (uniform), 1.. = its `inputs` (read-only storage), then, where `shared`
     /// is not 0, the chain's buffer of `shared` u32s (read-write storage, zeroed), which stays
-    /// on the device: one dispatch's results are the next one's input. The last also binds,
-    /// after those, the `n_out` u32 results (read-write storage, zeroed), which alone are read
-    /// back.
-    pub fn submit_chain(&self, chain: &[Dispatch], shared: usize, n_out: usize) -> Result<Pending> {
+    /// on the device: one dispatch's results are the next one's input. For
+    /// `Readback::Results(n)` the last also binds, after those, its `n` u32 results (read-write
+    /// storage, zeroed), which alone are read back; `Readback::Shared` reads the shared buffer.
+    pub fn submit_chain(
+        &self,
+        chain: &[Dispatch],
+        shared: usize,
+        back: Readback,
+    ) -> Result<Pending> {
         let scope = Scope::push(&self.device);
         let init = |label: &str, bytes: &[u8], usage| {
             // A binding may not be empty.
@@ -274,9 +286,22 @@ impl Gpu {
             })
         };
         use wgpu::BufferUsages as U;
+        let n_out = match back {
+            Readback::Results(n) => n,
+            Readback::Shared => shared,
+        };
         let size = (n_out.max(4) * 4) as u64;
-        let resident = (shared > 0).then(|| buffer("shared", (shared * 4) as u64, U::STORAGE));
-        let result = buffer("result", size, U::STORAGE | U::COPY_SRC);
+        let resident = (shared > 0).then(|| {
+            buffer(
+                "shared",
+                (shared.max(4) * 4) as u64,
+                U::STORAGE | U::COPY_SRC,
+            )
+        });
+        let result = match back {
+            Readback::Results(_) => Some(buffer("result", size, U::STORAGE | U::COPY_SRC)),
+            Readback::Shared => None,
+        };
         let readback = buffer("readback", size, U::MAP_READ | U::COPY_DST);
         let binds: Vec<wgpu::BindGroup> = (chain.iter().enumerate())
             .map(|(k, d)| {
@@ -284,7 +309,7 @@ impl Gpu {
                 bufs.extend(d.inputs.iter().map(|b| init("input", b, U::STORAGE)));
                 let own: Vec<&wgpu::Buffer> = (bufs.iter())
                     .chain(&resident)
-                    .chain((k + 1 == chain.len()).then_some(&result))
+                    .chain(result.iter().filter(|_| k + 1 == chain.len()))
                     .collect();
                 let entries: Vec<wgpu::BindGroupEntry> = (own.iter().enumerate())
                     .map(|(i, b)| wgpu::BindGroupEntry {
@@ -327,7 +352,10 @@ impl Gpu {
                 pass.dispatch_workgroups(d.groups[0], d.groups[1], d.groups[2]);
             }
         }
-        enc.copy_buffer_to_buffer(&result, 0, &readback, 0, size);
+        let source = result.as_ref().or(resident.as_ref());
+        if let Some(source) = source {
+            enc.copy_buffer_to_buffer(source, 0, &readback, 0, size);
+        }
         if let Some((set, resolve, read)) = &stamps {
             enc.resolve_query_set(set, 0..2, resolve, 0);
             enc.copy_buffer_to_buffer(resolve, 0, read, 0, 16);

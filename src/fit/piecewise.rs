@@ -226,23 +226,26 @@ fn follow(model: &Poly, (a, b): (f64, f64), data: &InTime, begins: Begins, out: 
             .fold(0.0, f64::max)
     };
     let top = if b - a > 1e-6 { WRITTEN_DEGREE } else { 0 };
-    let fits: Vec<Fit> = Nested::new(&ts, &rs, None, top, false)
-        .map(|q| (0..=top).filter_map(|d| q.fit(d)).collect())
-        .unwrap_or_default();
-    let fit = match fits.iter().position(|f| worst(f) <= TOLERANCE) {
-        Some(k) => fits[k].clone(),
+    let Some(q) = Nested::new(&ts, &rs, None, top, false) else {
+        return;
+    };
+    let lowest = (0..=top)
+        .filter_map(|d| q.fit(d))
+        .find(|f| worst(f) <= TOLERANCE);
+    let mut fit = match lowest {
+        Some(f) => f,
         None if b - a > 1e-3 => {
             let mid = 0.5 * (a + b);
             follow(model, (a, mid), data, begins, out);
             follow(model, (mid, b), data, Begins::Reach, out);
             return;
         }
-        None => match fits.last() {
-            Some(f) => f.clone(),
+        // Too short to halve: the highest degree that fits.
+        None => match (0..=top).rev().find_map(|d| q.fit(d)) {
+            Some(f) => f,
             None => return,
         },
     };
-    let mut fit = fit;
     let (t, r, w) = (data.t, data.r, data.w);
     let inside = data.inside(a, b);
     fit.n = inside.len();

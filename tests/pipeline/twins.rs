@@ -146,7 +146,7 @@ fn hough_on_the_gpu_labels_as_on_the_cpu_published_and_refined() {
 
 #[test]
 #[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
-fn gpu_hough_peak_equals_cpu_peak() {
+fn gpu_hough_accumulator_and_peak_equal_the_cpus() {
     // Random grids and photons; one of more photons than a dispatch takes (two chunks
     // accumulate into the buffer on the device), and one whose photons all miss the grid (every
     // cell ties at zero: the lowest wins).
@@ -178,6 +178,13 @@ fn gpu_hough_peak_equals_cpu_peak() {
             cw: 20 + next(300) as i32,
             _pad: [0; 2],
         };
+        let acc = CpuHough.accumulate(&p, &u, &y).unwrap();
+        assert_eq!(
+            acc.iter().any(|&v| v > 1),
+            seed != 4,
+            "seed {seed}: a trivial accumulator"
+        );
+        assert_eq!(acc, hough.accumulator(&p, &u, &y).unwrap(), "seed {seed}");
         let cpu = CpuHough.peak(&p, &u, &y).unwrap();
         assert_eq!(cpu.1 == 0, seed == 4, "seed {seed}: {cpu:?}");
         assert_eq!(cpu, hough.peak(&p, &u, &y).unwrap(), "seed {seed}");

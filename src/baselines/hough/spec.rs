@@ -31,28 +31,25 @@ impl HoughParams {
     /// The intercept bin photon `(u, y)` votes for in cell `(i, j)`, if inside the grid.
     #[inline]
     pub fn bin(&self, i: u32, j: u32, u: i32, y: i32) -> Option<usize> {
+        let k = self.intercept(i, j, u, y);
+        (0..self.n_c as i32).contains(&k).then_some(k as usize)
+    }
+
+    /// The intercept bin of photon `(u, y)` in cell `(i, j)`, inside the grid or not.
+    #[inline]
+    fn intercept(&self, i: u32, j: u32, u: i32, y: i32) -> i32 {
         let a = self.a0 + i as i32 * self.da;
         let b = self.b0 + j as i32 * self.db;
         let c = y - ((((a * u) >> 10) * u) >> 10) - ((b * u) >> 10);
-        let k = floor_div(c - self.c0, self.cw);
-        (0..self.n_c as i32).contains(&k).then_some(k as usize)
+        floor_div(c - self.c0, self.cw)
     }
-}
 
-impl HoughParams {
     /// The slope cells `j` whose bin (`bin`) photon `(u, y)` lands inside in curvature cell
     /// `i`: the bin moves monotonically with `j` (`(B U) >> 10` grows with `B` for `U >= 0`,
     /// falls for `U < 0`, and no product leaves `i32`: `|A|, |B| <= 2^19`, `|U| <= 2^10`), so
     /// they are one run, found by bisection; the others would cost a division each for nothing.
     pub fn slopes(&self, i: u32, u: i32, y: i32) -> std::ops::Range<u32> {
-        let k = |j: u32| {
-            let a = self.a0 + i as i32 * self.da;
-            let b = self.b0 + j as i32 * self.db;
-            floor_div(
-                y - ((((a * u) >> 10) * u) >> 10) - ((b * u) >> 10) - self.c0,
-                self.cw,
-            )
-        };
+        let k = |j: u32| self.intercept(i, j, u, y);
         let n_c = self.n_c as i32;
         // The first slope at which `past` holds, `past` false then true along the slopes.
         let first = |past: &dyn Fn(i32) -> bool| {
