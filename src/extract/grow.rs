@@ -8,8 +8,8 @@ use crate::stats::{band, chauvenet, ln_poisson_tail, mixture};
 
 /// Grows a seed along its track: fit, extend the span by the prediction, keep the photons where
 /// the signal density beats the noise density (the mixture's posterior), refit; until nothing
-/// changes. The spread stays at the configured jitter while growing; once the track stands
-/// still it is fitted freely, and the band follows from it.
+/// changes. The spread stays at the seed's own while growing; once the track stands still it
+/// is fitted freely, and the band follows from it.
 ///
 /// Given the photons of the tracks found so far (`claimed`), a growth whose members become
 /// mostly theirs stops: it has run onto a found track, which its adoption would refuse (on a
@@ -42,7 +42,20 @@ pub(crate) fn grow(
         }
     };
     let mut members = trimmed(pass, seed, model_of(seed), cfg.jitter);
-    let mut sigma = cfg.jitter;
+    // The growth's spread starts at the seed's own, as the signal-noise mixture fits it to the
+    // seed's residuals (the noise a seed holds does not widen it), never below the configured
+    // jitter: a band of the configured jitter about a track of five times it holds a fraction
+    // of its photons, and the growth starves.
+    let mut sigma = track_fit(pass, &members, model_of(&members))
+        .map(|fit| {
+            let res: Vec<f64> = members
+                .iter()
+                .map(|&i| pass.r[i] - fit.eval(pass.t[i]))
+                .collect();
+            let (a, b) = (pass.t[members[0]], pass.t[members[members.len() - 1]]);
+            mixture(&res, None, pass.pulses_in(a, b), pass.rho, cfg.jitter, true).sigma
+        })
+        .map_or(cfg.jitter, |s| s.max(cfg.jitter));
     let mut rate: f64 = 1.0;
     let mut free_steps = 0;
     let (t_first, t_last) = (pass.t[0], pass.t[pass.len() - 1]);
@@ -136,6 +149,10 @@ pub(crate) fn grow(
         if next.len() < cfg.max_degree + 2 || claimed.is_some_and(|c| 2 * theirs(c) >= next.len()) {
             return None;
         }
+        // A prediction far past the fitted span is wide, and the mixture takes every photon in
+        // it as likely signal, though only those on one curve can be: without the gross
+        // outliers that a fit through all of them shows, the track's own photons stay.
+        let next = trimmed(pass, &next, model_of(&next), sigma);
         let grew = pass.t[next[0]] < a || pass.t[next[next.len() - 1]] > b;
         let settled = next == members;
         members = next;

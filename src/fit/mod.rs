@@ -310,7 +310,8 @@ pub const PASS_DEGREE: usize = 14;
 const ORBIT_SPAN: f64 = 20.0;
 
 /// Which polynomials a fit may take: any degree up to `free` by the smallest BIC, one above
-/// `free` (up to `max`) only where it beats the lower degrees' BIC by `evidence`; of each degree
+/// `free` (up to `max`) only where it beats the lower degrees' BIC by `evidence` and predicts
+/// each point from the others better (`press`); of each degree
 /// the range model, or (`squared`) the squared model where it fits much better. Over an
 /// orbital span (`ORBIT_SPAN`) the squared model may go `orbit` degrees beyond `max`, each on
 /// strong evidence.
@@ -379,11 +380,29 @@ pub fn fit_bic(t: &[f64], r: &[f64], w: Option<&[f64]>, model: Model) -> Option<
         } else {
             0.0
         };
-        if best.as_ref().is_none_or(|b| fit.bic() < b.bic() - margin) {
+        // A term taken on evidence must also predict: the fit's leave-one-out residuals
+        // (PRESS) must shrink, or the term only bends the fit towards its own photons.
+        let predicts = |b: &Fit| margin == 0.0 || press(&fit, t, r, w) < press(b, t, r, w);
+        if best
+            .as_ref()
+            .is_none_or(|b| fit.bic() < b.bic() - margin && predicts(b))
+        {
             best = Some(fit);
         }
     }
     best
+}
+
+/// The sum of squared deleted residuals (PRESS): each point's residual about the fit made
+/// without it, `e / (1 - h)` with `h` its leverage.
+pub fn press(fit: &Fit, t: &[f64], r: &[f64], w: Option<&[f64]>) -> f64 {
+    (0..t.len())
+        .map(|i| {
+            let wi = w.map_or(1.0, |w| w[i]);
+            let h = (wi * fit.poly.leverage(t[i])).min(1.0 - 1e-9);
+            wi * ((r[i] - fit.poly.eval(t[i])) / (1.0 - h)).powi(2)
+        })
+        .sum()
 }
 
 #[cfg(test)]

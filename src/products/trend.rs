@@ -9,7 +9,7 @@
 //! past the closest approach), its degree the one that best predicts each return from the
 //! others.
 
-use crate::fit::{fit_poly, Fit, PASS_DEGREE};
+use crate::fit::{fit_poly, press, Fit, PASS_DEGREE};
 
 /// Residuals beyond this many RMS are rejected, as the Herstmonceux recommendation does: a
 /// Gaussian signal loses 0.27 % of its returns, a noise return near the band is gone.
@@ -85,9 +85,7 @@ fn by_prediction(t: &[f64], r: &[f64], squared: bool) -> Option<Fit> {
         let Some(fit) = fit_poly(t, r, None, d, squared) else {
             break;
         };
-        let press: f64 = (0..t.len())
-            .map(|i| deleted(&fit, true, t[i], r[i]).powi(2))
-            .sum();
+        let press = press(&fit, t, r, None);
         if best.as_ref().is_none_or(|(p, _)| press < *p) {
             best = Some((press, fit));
             misses = 0;
