@@ -16,6 +16,7 @@ use crate::extract::track_before_detect::curves::contenders;
 use crate::extract::track_before_detect::grid::MAX_CELLS;
 use crate::extract::track_before_detect::nulls::Nulls;
 use crate::extract::track_before_detect::search::{dense, search, Search};
+use crate::extract::track_before_detect::triples::triple_seeds;
 use crate::extract::window::{vote, Window};
 use crate::fit::{fit_bic, Model, Piecewise};
 use crate::photons::Photons;
@@ -345,13 +346,33 @@ fn search_pass(
         let none = vec![false; pass.len()];
         match search(pass, cfg, &none) {
             Search::Seed(seed, curve) => (chain, rigid) = (seed, curve),
-            // Where nothing was found the user should know a search was left out.
-            Search::TooLarge { cells, votes } if found.is_empty() => notes.push(format!(
-                "skipped the track-before-detect search: its grid would hold {cells:.1e} cells (at most {:.1e}) and cost {votes:.1e} votes (budget {:.1e}, --max-pairs); split the pass or narrow the gate",
-                MAX_CELLS as f64,
-                cfg.max_pairs
-            )),
-            Search::TooLarge { .. } => {}
+            // The photons' own triples search in the grid's place, for a first target or the
+            // rest of one the windows found in part; where nothing was found the user should
+            // know which search ran.
+            Search::TooLarge { cells, votes } => {
+                let nothing = found.is_empty();
+                let taken = claimed(pass, &found);
+                // A triple's seed is as local as a first window's, whatever window the
+                // doubling reached: its growth starts from what the seed itself shows.
+                let first = pass.first_window(cfg);
+                if adopt(
+                    pass,
+                    triple_seeds(pass, cfg, &taken),
+                    first,
+                    cfg,
+                    &mut found,
+                    None,
+                ) {
+                    window = Some(w);
+                }
+                if nothing {
+                    notes.push(format!(
+                        "searched photon triples in place of the track-before-detect grid, which would hold {cells:.1e} cells (at most {:.1e}) and cost {votes:.1e} votes (budget {:.1e}, --max-pairs)",
+                        MAX_CELLS as f64,
+                        cfg.max_pairs
+                    ));
+                }
+            }
         }
         if found.is_empty() {
             // Adopted or refused, it has nothing left to contest.

@@ -121,8 +121,8 @@ const LEO: Orbit = Orbit {
     gap: (-60.0, -10.0),
 };
 
-/// Passes of the 40 drawn (`Orbit::drawn`) found with F1 >= 0.95: 29 are.
-const FOUND: usize = 28;
+/// Passes of the 40 drawn (`Orbit::drawn`) found with F1 >= 0.95: 35 are.
+const FOUND: usize = 34;
 
 fn f1_of_orbit(o: &Orbit, seed: u64) -> (f64, usize) {
     let (photons, truth) = o.simulate(seed);
@@ -151,7 +151,7 @@ fn most_passes_of_the_sparse_class_are_found_and_noise_alone_is_silent() {
         .filter(|&k| f1_of_orbit(&Orbit::drawn(1000 + k), k).0 >= 0.95)
         .count();
     assert!(found >= FOUND, "{found} of 40 sparse passes found");
-    for k in 0..50 {
+    for k in 0..100 {
         let o = Orbit {
             returns: 0.0,
             ..Orbit::drawn(5000 + k)

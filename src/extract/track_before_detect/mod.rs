@@ -39,3 +39,4 @@ pub(crate) mod nulls;
 pub mod search;
 #[cfg(test)]
 mod tests;
+pub(crate) mod triples;

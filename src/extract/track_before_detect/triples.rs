@@ -1,0 +1,166 @@
+//! Where the grid would be too large (a gate of kilometres over minutes holds `1e10` cells at
+//! the jitter's resolution), a search over the photons themselves: triples of photons propose
+//! parabolas in the gate track's residual, each scored by the photons within two jitters of it
+//! over its stretch of the pass. Its cost grows with the photons and the triples drawn, not with
+//! the gate's width over the jitter.
+//!
+//! A stretch must be short enough that the residual is a parabola there to the jitter, and long
+//! enough to hold a few signal photons; neither is known, so the stretches are the pass's halves,
+//! quarters, eighths and sixteenths, each overlapping the next by half. In each, up to
+//! `TRIPLES` triples are drawn (one photon from each third, so the parabola is well
+//! determined); the stretch's best parabola holding more than its triple gives a seed, the
+//! photons in its band, and the seeds are tried in the order of their counts' excess over
+//! chance. The growth and the significance test (`docs/algorithm.md`, 8.1) then judge each seed
+//! as any other: the test counts the distinct parabolas a band can follow at the gate's
+//! resolution, which is what the triples search over.
+
+use rand::{Rng, SeedableRng};
+
+use crate::config::Config;
+use crate::extract::pass::Pass;
+
+/// Triples drawn per stretch, at most: a stretch with signal as one photon in `k` finds a triple
+/// of signal photons with probability `1 - (1 - k^-3)^TRIPLES`, two in three at `k = 27`.
+const TRIPLES: usize = 20000;
+
+/// Photons counted against a parabola, at most, in one search (tens of milliseconds): on a pass
+/// of more than about 200 photons fewer than `TRIPLES` are drawn a stretch.
+const COUNTS: usize = 1 << 25;
+
+/// The halvings of the pass the stretches take: the pass's half down to its sixteenth.
+const LENGTHS: std::ops::RangeInclusive<i32> = 1..=4;
+
+/// The fewest photons in each third of a stretch worth drawing from.
+const PER_THIRD: usize = 2;
+
+/// Seeds from the pass's photons not `taken`, strongest first: each stretch's best parabola's
+/// photons.
+pub(crate) fn triple_seeds(pass: &Pass, cfg: &Config, taken: &[bool]) -> Vec<Vec<usize>> {
+    let band = 2.0 * cfg.jitter;
+    let free: Vec<usize> = (0..pass.len()).filter(|&i| !taken[i]).collect();
+    let (t0, t1) = (pass.t[0], pass.t[pass.len() - 1]);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(TRIPLE_SEED);
+    let mut seeds: Vec<(f64, Vec<usize>)> = Vec::new();
+    // Each stretch length's stretches hold every photon about twice.
+    let counted = 2 * free.len() * LENGTHS.count();
+    let triples = TRIPLES.min(COUNTS / counted.max(1)).max(1);
+    for halving in LENGTHS {
+        let len = (t1 - t0) / 2f64.powi(halving);
+        let mut start = t0;
+        while start < t1 {
+            let span = (start, (start + len).min(t1));
+            start += 0.5 * len;
+            let lo = free.partition_point(|&i| pass.t[i] < span.0);
+            let hi = free.partition_point(|&i| pass.t[i] <= span.1);
+            let here = &free[lo..hi];
+            let third = |k: f64| {
+                let a = here.partition_point(|&i| pass.t[i] < span.0 + k * len / 3.0);
+                let b = here.partition_point(|&i| pass.t[i] < span.0 + (k + 1.0) * len / 3.0);
+                &here[a..b]
+            };
+            let thirds = [third(0.0), third(1.0), third(2.0)];
+            if thirds.iter().any(|s| s.len() < PER_THIRD) {
+                continue;
+            }
+            let in_band = |c: Parabola| {
+                here.iter()
+                    .copied()
+                    .filter(move |&i| (pass.y[i] - c.at(pass.t[i])).abs() <= band)
+            };
+            let mut best: Option<(usize, Parabola)> = None;
+            for _ in 0..triples {
+                let p = thirds.map(|s| s[rng.gen_range(0..s.len())]);
+                let Some(c) = Parabola::through(pass, p) else {
+                    continue;
+                };
+                let n = in_band(c).count();
+                if best.is_none_or(|(b, _)| n > b) {
+                    best = Some((n, c));
+                }
+            }
+            // A triple alone is what every draw gives; a parabola holding more is a candidate.
+            if let Some((n, c)) = best.filter(|&(n, _)| n > 3) {
+                let chance = pass.rho * 2.0 * band * pass.pulses_in(span.0, span.1);
+                seeds.push((n as f64 - chance, in_band(c).collect()));
+            }
+        }
+    }
+    seeds.sort_by(|a, b| b.0.total_cmp(&a.0));
+    seeds.into_iter().map(|(_, s)| s).collect()
+}
+
+/// The stream of triples is fixed, so a pass always gives the same seeds.
+const TRIPLE_SEED: u64 = 0x7472_6970;
+
+/// A parabola `y = c[0] + c[1] x + c[2] x^2` in `x = t - t1`.
+#[derive(Clone, Copy, Debug)]
+struct Parabola {
+    t1: f64,
+    c: [f64; 3],
+}
+
+impl Parabola {
+    /// Through three photons of distinct epochs, `t1` the middle one's (divided differences).
+    fn through(pass: &Pass, p: [usize; 3]) -> Option<Parabola> {
+        let (t, y) = (p.map(|i| pass.t[i]), p.map(|i| pass.y[i]));
+        let (a, b) = (t[0] - t[1], t[2] - t[1]);
+        if a == 0.0 || b == 0.0 || a == b {
+            return None;
+        }
+        let (sa, sb) = ((y[0] - y[1]) / a, (y[2] - y[1]) / b);
+        let c2 = (sb - sa) / (b - a);
+        Some(Parabola {
+            t1: t[1],
+            c: [y[1], sa - c2 * a, c2],
+        })
+    }
+
+    fn at(&self, t: f64) -> f64 {
+        let x = t - self.t1;
+        self.c[0] + x * (self.c[1] + x * self.c[2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::photons::Photons;
+
+    #[test]
+    fn a_sparse_track_under_a_wide_gate_seeds_the_search_and_noise_alone_only_chance() {
+        // 200 s at 10 Hz, a 1 km gate with a noise photon on a third of the pulses, and a track
+        // curving by 40 m seen on one pulse in twenty-five (80 photons, 1 cm jitter): the grid
+        // would hold 1e10 cells. The strongest seed is the track's; without the track, no
+        // parabola holds more than chance and its triple.
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let track = |t: f64| 400.0 + 0.2 * t + 0.001 * t * t;
+        let (mut with, mut without) = (Photons::default(), Photons::default());
+        for k in 0..2000 {
+            let t = 0.1 * k as f64;
+            if rng.gen_bool(1.0 / 3.0) {
+                let r = rng.gen_range(0.0..1000.0);
+                with.push(t, r);
+                without.push(t, r);
+            }
+            if k % 25 == 0 {
+                let g: f64 = rng.sample(rand_distr::StandardNormal);
+                with.push(t, track(t) + 0.01 * g);
+            }
+        }
+        let cfg = Config::default();
+        let pass = Pass::new(&with).unwrap();
+        let none = vec![false; pass.len()];
+        let seeds = triple_seeds(&pass, &cfg, &none);
+        let on_track = |i: &usize| (pass.r[*i] - track(pass.t[*i])).abs() < 0.05;
+        let best = &seeds[0];
+        assert!(best.len() >= 8, "{} photons", best.len());
+        assert!(best.iter().all(on_track), "{best:?}");
+        let pass = Pass::new(&without).unwrap();
+        let seeds = triple_seeds(&pass, &cfg, &vec![false; pass.len()]);
+        assert!(
+            seeds.iter().all(|s| s.len() <= 5),
+            "{:?}",
+            seeds.iter().map(Vec::len).max()
+        );
+    }
+}
