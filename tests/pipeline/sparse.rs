@@ -134,13 +134,45 @@ fn f1_of_orbit(o: &Orbit, seed: u64) -> (f64, usize) {
 fn a_sparse_leo_pass_is_found() {
     // About 100 signal photons among 150 noise photons over 300 s: few windows hold enough
     // signal to vote, so the pass is found where the gate track through the noise is one
-    // smooth orbit's range and leaves the signal a smooth curve. On 8 of these 10 seeds the
-    // whole pass is found; on seeds 2 and 8 the part on one side of the gap only
-    // (docs/algorithm.md, section 16).
+    // smooth orbit's range and leaves the signal a smooth curve. On all 10 seeds the whole
+    // pass is found, both sides of the gap (docs/algorithm.md, section 16).
     let whole: Vec<u64> = (1..=10)
         .filter(|&seed| f1_of_orbit(&LEO, seed).0 >= 0.95)
         .collect();
-    assert!(whole.len() >= 8, "found whole on seeds {whole:?} only");
+    assert!(whole.len() >= 9, "found whole on seeds {whole:?} only");
+}
+
+#[test]
+fn most_mlrs_like_passes_of_sixty_returns_over_six_minutes_are_found() {
+    // The class of a 10 Hz station's real passes: about 60 returns over 6 minutes (1.7 % of the
+    // pulses), noise three times as dense in time (0.5 photons a second) over a 1.2 km gate;
+    // orbits from 800 to 6 000 km, a 40 s gap in every other pass. Too few signal photons a
+    // window for the votes: the photon triples find them (docs/algorithm.md 10.10). 17 of
+    // these 20 are found.
+    let found = (0..20u64)
+        .filter(|&seed| {
+            let o = Orbit {
+                rate: 10.0,
+                duration: 360.0,
+                returns: 0.017,
+                alt_km: [800.0, 1100.0, 1500.0, 3000.0, 6000.0][(seed % 5) as usize],
+                max_elev_deg: 30.0 + 2.5 * seed as f64,
+                t_ca: -90.0 + 9.0 * seed as f64,
+                gate: 1200.0,
+                noise_per_s: 0.5,
+                jitter: 0.015,
+                time_bias: 0.01,
+                range_bias: -30.0,
+                gap: if seed % 2 == 0 {
+                    (20.0, 60.0)
+                } else {
+                    (0.0, 0.0)
+                },
+            };
+            f1_of_orbit(&o, seed).0 >= 0.95
+        })
+        .count();
+    assert!(found >= 15, "{found} of 20 MLRS-like passes found");
 }
 
 #[test]
