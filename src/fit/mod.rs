@@ -416,6 +416,35 @@ mod tests {
     }
 
     #[test]
+    fn press_is_the_sum_of_the_refits_without_each_point() {
+        // The deleted residual e / (1 - h) is the residual about the fit made without the
+        // point: PRESS against the 30 refits themselves, for a weighted cubic.
+        let t: Vec<f64> = (0..30).map(|k| 100.0 + 0.5 * k as f64).collect();
+        let r: Vec<f64> = (t.iter().enumerate())
+            .map(|(k, &x)| {
+                let x = x - 100.0;
+                5.0 + 0.3 * x - 0.01 * x * x + 0.02 * ((k * 7919 % 13) as f64 - 6.0)
+            })
+            .collect();
+        let w: Vec<f64> = (0..30).map(|k| 1.0 + (k % 3) as f64).collect();
+        let fit = fit_poly(&t, &r, Some(&w), 3, false).unwrap();
+        let refits: f64 = (0..30)
+            .map(|i| {
+                let keep = |v: &[f64]| -> Vec<f64> {
+                    (v.iter().enumerate())
+                        .filter(|&(k, _)| k != i)
+                        .map(|(_, &x)| x)
+                        .collect()
+                };
+                let without = fit_poly(&keep(&t), &keep(&r), Some(&keep(&w)), 3, false).unwrap();
+                w[i] * (r[i] - without.poly.eval(t[i])).powi(2)
+            })
+            .sum();
+        let p = press(&fit, &t, &r, Some(&w));
+        assert!((p - refits).abs() <= 1e-9 * refits, "{p} against {refits}");
+    }
+
+    #[test]
     fn recovers_a_cubic_exactly_at_lunar_range() {
         let t: Vec<f64> = (0..200).map(|k| 1000.0 + k as f64 * 0.1).collect();
         let truth = |x: f64| {

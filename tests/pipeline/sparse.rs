@@ -121,8 +121,10 @@ const LEO: Orbit = Orbit {
     gap: (-60.0, -10.0),
 };
 
-/// Passes of the 40 drawn (`Orbit::drawn`) found with F1 >= 0.95: 35 are.
-const FOUND: usize = 34;
+/// Passes of the 40 drawn (`Orbit::drawn`) found with F1 >= 0.95: 35 are, and each of the
+/// growth's mechanisms for this class (the seed's own spread, each step's trim, a degree that
+/// must predict: docs/algorithm.md 16.2) costs one of them when left out.
+const FOUND: usize = 35;
 
 fn f1_of_orbit(o: &Orbit, seed: u64) -> (f64, usize) {
     let (photons, truth) = o.simulate(seed);
