@@ -16,14 +16,19 @@ fn gpu_votes_equal_cpu_votes_bit_for_bit() {
         scores.sort_unstable();
         for floor in [0, scores[scores.len() / 2] + 1] {
             let p = VoteParams { floor, ..p };
-            assert_eq!(
-                gpu.vote(&p, &input).unwrap(),
-                CpuVote.vote(&p, &input).unwrap(),
-                "votes differ, seed {seed}, floor {floor}"
-            );
+            same_votes(&gpu, &p, &input, &format!("seed {seed}, floor {floor}"));
         }
         same_histograms(&gpu, &p, &input, &format!("seed {seed}"));
     }
+}
+
+/// The GPU's votes equal the CPU backend's.
+fn same_votes(gpu: &GpuVote, p: &VoteParams, input: &VoteInput, what: &str) {
+    assert_eq!(
+        gpu.vote(p, input).unwrap(),
+        CpuVote.vote(p, input).unwrap(),
+        "votes differ, {what}"
+    );
 }
 
 /// The GPU's histograms of every anchor equal the reference loop's.
@@ -50,12 +55,9 @@ fn gpu_votes_equal_cpu_votes_at_each_edge_of_the_histogram_pipelines() {
     let (p, input) = random_input(21, 1500);
     for n_bins in [2, 256, 258, 1024, 1026, MAX_BINS] {
         let p = VoteParams { n_bins, ..p };
-        assert_eq!(
-            gpu.vote(&p, &input).unwrap(),
-            CpuVote.vote(&p, &input).unwrap(),
-            "votes differ, n_bins {n_bins}"
-        );
-        same_histograms(&gpu, &p, &input, &format!("n_bins {n_bins}"));
+        let what = format!("n_bins {n_bins}");
+        same_votes(&gpu, &p, &input, &what);
+        same_histograms(&gpu, &p, &input, &what);
     }
 }
 
