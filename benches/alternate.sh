@@ -40,9 +40,11 @@ for name, side in [("A", a), ("B", b)]:
     w = [r[0] for r in side]
     print(f"{name}: whole process {min(w):.3f}-{max(w):.3f} s (median {st.median(w):.3f}); stage medians "
           + ", ".join(f"{k} {st.median(r[1][k] for r in side):.0f} ms" for k in stages))
-ratio = lambda f: [f(y) / f(x) for x, y in zip(a, b)]
+# A stage that took no measurable time in a round of A has no ratio there ("-" where none has).
+ratio = lambda f: [f(y) / f(x) for x, y in zip(a, b) if f(x) > 0]
 whole = ratio(lambda r: r[0])
+med = lambda v: f"{st.median(v):.3f}" if v else "-"
 print(f"median per-round ratio B/A over {len(a)} rounds: whole process "
       f"{st.median(whole):.3f} ({min(whole):.3f} to {max(whole):.3f}), "
-      + ", ".join(f"{k} {st.median(ratio(lambda r: r[1][k])):.3f}" for k in stages))
+      + ", ".join(f"{k} {med(ratio(lambda r: r[1][k]))}" for k in stages))
 PY
