@@ -7,8 +7,8 @@
 //! A stretch must be short enough that the residual is a parabola there to the jitter, and long
 //! enough to hold a few signal photons; neither is known, so the stretches are the pass's halves,
 //! quarters, eighths and sixteenths, each overlapping the next by half. In each, up to
-//! `TRIPLES` triples are drawn (one photon from each third, so the parabola is well
-//! determined); the stretch's best parabola holding more than its triple gives a seed, the
+//! `TRIPLES` triples are drawn, or each of a few photons' triples once (one photon from each
+//! third, so the parabola is well determined); the stretch's best parabola holding more than its triple gives a seed, the
 //! photons in its band, and the seeds are tried in the order of their counts' excess over
 //! chance. The growth and the significance test (`docs/algorithm.md`, 8.1) then judge each seed
 //! as any other: the test counts the distinct parabolas a band can follow at the gate's
@@ -17,14 +17,15 @@
 use rand::{Rng, SeedableRng};
 
 use crate::config::Config;
+use crate::extract::judge::{band_half, chance_in_band};
 use crate::extract::pass::Pass;
 
 /// Triples drawn per stretch, at most: a stretch with signal as one photon in `k` finds a triple
 /// of signal photons with probability `1 - (1 - k^-3)^TRIPLES`, two in three at `k = 27`.
 const TRIPLES: usize = 20000;
 
-/// Photons counted against a parabola, at most, in one search (tens of milliseconds): on a pass
-/// of more than about 200 photons fewer than `TRIPLES` are drawn a stretch.
+/// Photons counted against a parabola, at most, in one search: on a pass of more than about
+/// 200 photons fewer than `TRIPLES` are drawn a stretch.
 const COUNTS: usize = 1 << 25;
 
 /// The halvings of the pass the stretches take: the pass's half down to its sixteenth.
@@ -36,7 +37,8 @@ const PER_THIRD: usize = 2;
 /// Seeds from the pass's photons not `taken`, strongest first: each stretch's best parabola's
 /// photons.
 pub(crate) fn triple_seeds(pass: &Pass, cfg: &Config, taken: &[bool]) -> Vec<Vec<usize>> {
-    let band = 2.0 * cfg.jitter;
+    // The significance test's band (docs/algorithm.md 8.1), in which each seed is then judged.
+    let band = band_half(cfg);
     let free: Vec<usize> = (0..pass.len()).filter(|&i| !taken[i]).collect();
     let (t0, t1) = (pass.t[0], pass.t[pass.len() - 1]);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(TRIPLE_SEED);
@@ -68,8 +70,19 @@ pub(crate) fn triple_seeds(pass: &Pass, cfg: &Config, taken: &[bool]) -> Vec<Vec
                     .filter(move |&i| (pass.y[i] - c.at(pass.t[i])).abs() <= band)
             };
             let mut best: Option<(usize, Parabola)> = None;
-            for _ in 0..triples {
-                let p = thirds.map(|s| s[rng.gen_range(0..s.len())]);
+            // A stretch of few photons holds fewer distinct triples than the draws: each once.
+            let [n0, n1, n2] = thirds.map(<[usize]>::len);
+            let every = n0 * n1 * n2 <= triples;
+            for d in 0..if every { n0 * n1 * n2 } else { triples } {
+                let p = if every {
+                    [
+                        thirds[0][d % n0],
+                        thirds[1][d / n0 % n1],
+                        thirds[2][d / (n0 * n1)],
+                    ]
+                } else {
+                    thirds.map(|s| s[rng.gen_range(0..s.len())])
+                };
                 let Some(c) = Parabola::through(pass, p) else {
                     continue;
                 };
@@ -80,7 +93,7 @@ pub(crate) fn triple_seeds(pass: &Pass, cfg: &Config, taken: &[bool]) -> Vec<Vec
             }
             // A triple alone is what every draw gives; a parabola holding more is a candidate.
             if let Some((n, c)) = best.filter(|&(n, _)| n > 3) {
-                let chance = pass.rho * 2.0 * band * pass.pulses_in(span.0, span.1);
+                let chance = chance_in_band(pass, span, cfg);
                 seeds.push((n as f64 - chance, in_band(c).collect()));
             }
         }
