@@ -1,9 +1,15 @@
-// The VoteKernel on the GPU: the same integer semantics as `src/vote/` (see its module doc).
-// One workgroup per anchor at a time (grid-stride over anchors), its two velocity histograms in
-// workgroup memory, the partners split evenly over the 64 invocations; then each side's
-// triangle sums built once in place of its counts, as the CPU's fast path does, an anchor whose
-// best two sums cannot reach the floor skipped, and the peak found by a workgroup reduction
-// with the CPU's tie rule.
+// The VoteKernel on the GPU: the same integer semantics as `src/vote/` (see its module doc), and
+// the work of the CPU's fast path (`src/vote/cpu.rs`). One workgroup per anchor at a time
+// (grid-stride over anchors), its two velocity histograms in workgroup memory. A side with few
+// partners is split evenly over the 64 invocations; one with many is voted by the range bands
+// of the chunks it spans (`src/vote/chunks.rs`), a chunk an invocation. The triangle sums are
+// then built a tile of bins at a time into plain workgroup memory, and the candidates scored
+// one of two ways, chosen from the anchor's partner count:
+// - sparse, where few bins can hold votes: the votes list the bins they touch, and only the
+//   candidates next to those are scored (the rest score zero);
+// - dense: every candidate.
+// Either way an anchor whose two sides' largest triangle sums cannot reach the floor is skipped,
+// and the best (score, rank) is reduced by two workgroup atomics with the CPU's tie rule.
 
 struct Params {
     n_bins: u32,
@@ -15,34 +21,62 @@ struct Params {
     // The lowest score wanted: an anchor below it reports (0, 0).
     floor: u32,
     _pad: u32,
+    // The photons this dispatch holds (the length of `tq`, `yq` and `chunked`).
+    n_photons: u32,
+    _pad1: u32,
+    _pad2: u32,
+    _pad3: u32,
 }
 
 const WG: u32 = 64u;
+// Photons per chunk and the partners from which a side is voted by bands (`src/vote/chunks.rs`).
+const CHUNK: u32 = 32u;
+const LONG: u32 = 64u;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> tq: array<i32>;
 @group(0) @binding(2) var<storage, read> yq: array<i32>;
 @group(0) @binding(3) var<storage, read> anchors: array<u32>;
 @group(0) @binding(4) var<storage, read> part: array<vec4<u32>>;
+// Each chunk's photons in ascending range: (range, time, index, 0).
+@group(0) @binding(5) var<storage, read> chunked: array<vec4<i32>>;
+// Each chunk's earliest and latest time.
+@group(0) @binding(6) var<storage, read> bounds: array<vec2<i32>>;
+// A chunk's band half-width at each time offset 0 ..= half.
+@group(0) @binding(7) var<storage, read> bands: array<i32>;
 // `vote`: score and rank per anchor. `histograms`: 2 * n_bins counts per anchor.
-@group(0) @binding(5) var<storage, read_write> result: array<u32>;
+@group(0) @binding(8) var<storage, read_write> result: array<u32>;
 
-// Two sides of `n_bins` bins and, once summed, their triangle sums at bins -1 ..= n_bins (the
-// only ones that can be nonzero): 2 (n_bins + 2) counts. The pipeline sets the length for the
-// largest `n_bins` it serves (`src/vote/gpu.rs`), so a small histogram leaves the rest of the
-// workgroup memory to other workgroups; at MAX_BINS (src/vote/spec.rs) 16.4 KiB of the 32 KiB a
-// workgroup may hold.
-override HIST: u32 = 4100u;
+// Two sides of `n_bins` counts. The pipeline sets the length for the largest `n_bins` it serves
+// (`src/vote/gpu.rs`), so a small histogram leaves the rest of the workgroup memory to other
+// workgroups. Zero between anchors (and, as all workgroup memory, at the start).
+override HIST: u32 = 4096u;
 var<workgroup> hist: array<atomic<u32>, HIST>;
-var<workgroup> best_s: array<u32, 64>;
-var<workgroup> best_r: array<u32, 64>;
+// The bins the sparse path's votes touched, each once, as side << 16 | bin: at most one a
+// partner, so `n_bins / SPARSE` of the largest `n_bins` the pipeline serves.
+override TOUCHED: u32 = 256u;
+var<workgroup> touched: array<u32, TOUCHED>;
+var<workgroup> n_touched: atomic<u32>;
+// A tile of triangle sums, two rows (before, after) of `TILE_ROW`: `TILE` bins and `MAX_CURV`
+// on either side.
+override TILE: u32 = 512u;
+override TILE_ROW: u32 = 528u;
+var<workgroup> tile: array<u32, 2u * TILE_ROW>;
 // Each side's largest triangle sum: an upper bound on the anchor's score.
 var<workgroup> side_max: array<atomic<u32>, 2>;
+// The best score, then the smallest rank among the candidates that reach it.
+var<workgroup> best_score: atomic<u32>;
+var<workgroup> best_rank: atomic<u32>;
 
-// Floor division for b > 0 (WGSL's `/` truncates towards zero).
+// An anchor takes the sparse path where SPARSE times its partners are fewer than its bins: the
+// dense path costs about 40 workgroup loads a bin, the sparse one about 300 a touched bin.
+const SPARSE: u32 = 8u;
+
+// Floor division for b > 0 (WGSL's `/` truncates towards zero), with one division: lavapipe
+// divides one lane at a time.
 fn floor_div(a: i32, b: i32) -> i32 {
     let q = a / b;
-    return select(q, q - 1, (a % b != 0) && (a < 0));
+    return select(q, q - 1, (q * b != a) && (a < 0));
 }
 
 // The bin a partner votes for, or -1 when out of range: `floor(floor(v / |dt|) / w)` of the
@@ -55,29 +89,78 @@ fn vote_bin(dy: i32, dt: i32) -> i32 {
     return select(-1, k, k >= 0 && k < i32(params.n_bins));
 }
 
-fn accumulate(a: u32, lid: u32) {
-    let nb = params.n_bins;
-    for (var b = lid; b < 2u * nb; b += WG) {
-        atomicStore(&hist[b], 0u);
+fn vote_into(side: u32, dy: i32, dt: i32, sparse: bool) {
+    let k = vote_bin(dy, dt);
+    if (k >= 0) {
+        let before = atomicAdd(&hist[side * params.n_bins + u32(k)], 1u);
+        if (sparse && before == 0u) {
+            touched[atomicAdd(&n_touched, 1u)] = (side << 16u) | u32(k);
+        }
+    }
+}
+
+// One side's partners `lo..hi`: one by one, or where they are many, by the band of each chunk
+// they lie in, photons of a chunk at an end of the range that lie outside it passed over by
+// index.
+fn vote_side(side: u32, lo: u32, hi: u32, ti: i32, yi: i32, lid: u32, sparse: bool) {
+    if (hi - lo < LONG) {
+        for (var j = lo + lid; j < hi; j += WG) {
+            vote_into(side, yq[j] - yi, tq[j] - ti, sparse);
+        }
+        return;
+    }
+    for (var c = (lo / CHUNK + lid) * CHUNK; c < hi; c += WG * CHUNK) {
+        let end = min(c + CHUNK, params.n_photons);
+        let b = bounds[c / CHUNK];
+        // The range's partners lie at most `half` away.
+        let dt = min(max(abs(b.x - ti), abs(b.y - ti)), i32(params.half));
+        let band = bands[dt];
+        let whole = lo <= c && end <= hi;
+        // The first photon of the chunk at or above the band's lower edge.
+        var l = c;
+        var h = end;
+        while (l < h) {
+            let m = (l + h) / 2u;
+            if (chunked[m].x < yi - band) {
+                l = m + 1u;
+            } else {
+                h = m;
+            }
+        }
+        for (var j = l; j < end; j++) {
+            let p = chunked[j];
+            if (p.x > yi + band) {
+                break;
+            }
+            if (whole || (u32(p.z) >= lo && u32(p.z) < hi)) {
+                vote_into(side, p.x - yi, p.y - ti, sparse);
+            }
+        }
+    }
+}
+
+// The anchor's votes into the (zero) histogram, and the anchor's shared state reset.
+fn accumulate(a: u32, lid: u32, sparse: bool) {
+    if (lid == 0u) {
+        atomicStore(&n_touched, 0u);
+        atomicStore(&side_max[0], 0u);
+        atomicStore(&side_max[1], 0u);
+        atomicStore(&best_score, 0u);
+        atomicStore(&best_rank, 0xffffffffu);
     }
     workgroupBarrier();
     let i = anchors[a];
-    let ti = tq[i];
-    let yi = yq[i];
     let r = part[a];
-    for (var j = r.x + lid; j < r.y; j += WG) {
-        let k = vote_bin(yq[j] - yi, tq[j] - ti);
-        if (k >= 0) {
-            atomicAdd(&hist[u32(k)], 1u);
-        }
-    }
-    for (var j = r.z + lid; j < r.w; j += WG) {
-        let k = vote_bin(yq[j] - yi, tq[j] - ti);
-        if (k >= 0) {
-            atomicAdd(&hist[nb + u32(k)], 1u);
-        }
-    }
+    vote_side(0u, r.x, r.y, tq[i], yq[i], lid, sparse);
+    vote_side(1u, r.z, r.w, tq[i], yq[i], lid, sparse);
     workgroupBarrier();
+}
+
+// Zeroes the first `n` entries of the histogram.
+fn clear(n: u32, lid: u32) {
+    for (var b = lid; b < n; b += WG) {
+        atomicStore(&hist[b], 0u);
+    }
 }
 
 fn at(side: u32, m: i32) -> u32 {
@@ -91,84 +174,114 @@ fn tri(side: u32, m: i32) -> u32 {
     return at(side, m - 1) + 2u * at(side, m) + at(side, m + 1);
 }
 
-// The counts replaced by their triangle sums, side `s` bin `m` (for m in -1 ..= n_bins) at
-// `s * (n_bins + 2) + m + 1`; each side's largest into `side_max`. Every invocation reads its
-// bins' sums before any is written back.
-fn to_triangles(lid: u32) {
-    let nb = params.n_bins;
-    let width = nb + 2u;
-    var sums: array<u32, 65>;
-    var n = 0u;
-    for (var b = lid; b < 2u * width; b += WG) {
-        let side = b / width;
-        sums[n] = tri(side, i32(b % width) - 1);
-        n += 1u;
-    }
-    if (lid < 2u) {
-        atomicStore(&side_max[lid], 0u);
-    }
-    workgroupBarrier();
-    n = 0u;
-    for (var b = lid; b < 2u * width; b += WG) {
-        atomicStore(&hist[b], sums[n]);
-        atomicMax(&side_max[b / width], sums[n]);
-        n += 1u;
-    }
-    workgroupBarrier();
-}
-
-// A triangle sum after `to_triangles`: zero outside -1 ..= n_bins.
-fn summed(side: u32, m: i32) -> u32 {
-    if (m < -1 || m > i32(params.n_bins)) {
-        return 0u;
-    }
-    return atomicLoad(&hist[side * (params.n_bins + 2u) + u32(m + 1)]);
+// Candidate offset order o is curvature offset c = 0, -1, 1, -2, 2, ...
+fn offset(o: u32) -> i32 {
+    return select(i32(o / 2u), -i32((o + 1u) / 2u), o % 2u == 1u);
 }
 
 fn better(s: u32, r: u32, bs: u32, br: u32) -> bool {
     return s > bs || (s == bs && r < br);
 }
 
+// The peak of the anchor's votes: this invocation's best (score, rank) among its candidates.
+// The triangle sums are built a tile of bins at a time into plain workgroup memory, which the
+// scan reads (lavapipe runs a workgroup atomic one lane at a time, a plain load eight at once).
+// The sparse path scores only the candidates next to a touched bin (bin k reads tri(0, k - c)
+// and tri(1, k + c), so a touched bin m of side 0 is read by k = m + c, one of side 1 by
+// k = m - c), the dense path every candidate; in any order, ties to the smaller rank.
+fn peak(sparse: bool, n_touched: u32, lid: u32) -> vec2<u32> {
+    let nb = params.n_bins;
+    let mc = params.max_curv;
+    let tiles = (nb + TILE - 1u) / TILE;
+    // Each side's largest triangle sum: one tile finds it while it is built.
+    if (tiles > 1u) {
+        for (var side = 0u; side < 2u; side++) {
+            var top = 0u;
+            for (var m = lid; m < nb + 2u; m += WG) {
+                top = max(top, tri(side, i32(m) - 1));
+            }
+            atomicMax(&side_max[side], top);
+        }
+    }
+    let near = 3u * n_touched;
+    var best = vec2<u32>(0u, 0u);
+    for (var t = 0u; t < tiles; t++) {
+        // Row `side` holds tri(side, m) for m in k0 - mc .. k0 + TILE + mc.
+        let k0 = t * TILE;
+        let width = min(TILE, nb - k0);
+        for (var side = 0u; side < 2u; side++) {
+            var top = 0u;
+            for (var i = lid; i < width + 2u * mc; i += WG) {
+                let v = tri(side, i32(k0 + i) - i32(mc));
+                tile[side * TILE_ROW + i] = v;
+                top = max(top, v);
+            }
+            if (tiles == 1u) {
+                atomicMax(&side_max[side], top);
+            }
+        }
+        workgroupBarrier();
+        let bound = atomicLoad(&side_max[0]) + atomicLoad(&side_max[1]);
+        // Loops over offsets and bins, not one index decoded: lavapipe divides one lane at a
+        // time.
+        let n = select(0u, select(width, near, sparse), bound >= params.floor);
+        for (var o = 0u; o <= 2u * mc; o++) {
+            let c = offset(o);
+            for (var e = lid; e < n; e += WG) {
+                var k = i32(e);
+                if (sparse) {
+                    let tb = touched[e / 3u];
+                    let m = i32((tb & 0xffffu) + e % 3u) - 1;
+                    k = select(m + c, m - c, (tb >> 16u) == 1u) - i32(k0);
+                }
+                if (k >= 0 && k < i32(width)) {
+                    let s = tile[u32(k - c) + mc] + tile[TILE_ROW + u32(k + c) + mc];
+                    let rank = o * nb + k0 + u32(k);
+                    if (better(s, rank, best.x, best.y)) {
+                        best = vec2<u32>(s, rank);
+                    }
+                }
+            }
+        }
+        // Every invocation's reads of this tile before the next is built.
+        workgroupBarrier();
+    }
+    return best;
+}
+
 @compute @workgroup_size(64)
 fn vote(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid3: vec3<u32>) {
     let lid = lid3.x;
     let nb = params.n_bins;
-    let n_offsets = 2u * params.max_curv + 1u;
     for (var a = wid.x; a < params.n_anchors; a += nwg.x) {
-        accumulate(a, lid);
-        to_triangles(lid);
-        var bs = 0u;
-        var br = 0u;
-        // No candidate can reach the floor: the anchor reports (0, 0) as a scan would.
-        let bound = atomicLoad(&side_max[0]) + atomicLoad(&side_max[1]);
-        let scan = select(0u, n_offsets * nb, bound >= params.floor);
-        for (var e = lid; e < scan; e += WG) {
-            // e enumerates (order, k); order 0, 1, 2, ... is c = 0, -1, 1, ...
-            let o = e / nb;
-            let k = i32(e % nb);
-            let c = select(i32(o / 2u), -i32((o + 1u) / 2u), o % 2u == 1u);
-            let s = summed(0u, k - c) + summed(1u, k + c);
-            if (better(s, e, bs, br)) {
-                bs = s;
-                br = e;
-            }
-        }
-        best_s[lid] = bs;
-        best_r[lid] = br;
+        let r = part[a];
+        let sparse = SPARSE * (r.y - r.x + r.w - r.z) < nb;
+        accumulate(a, lid, sparse);
+        // Read before the barriers below: past them the next anchor may reset it.
+        let nt = atomicLoad(&n_touched);
+        let best = peak(sparse, nt, lid);
+        // The best score over the invocations, then the smallest rank among those reaching it.
+        atomicMax(&best_score, best.x);
         workgroupBarrier();
-        for (var stride = WG / 2u; stride > 0u; stride /= 2u) {
-            if (lid < stride && better(best_s[lid + stride], best_r[lid + stride], best_s[lid], best_r[lid])) {
-                best_s[lid] = best_s[lid + stride];
-                best_r[lid] = best_r[lid + stride];
-            }
-            workgroupBarrier();
+        if (best.x == atomicLoad(&best_score)) {
+            atomicMin(&best_rank, best.y);
         }
+        workgroupBarrier();
         if (lid == 0u) {
-            let kept = best_s[0] >= params.floor;
-            result[2u * a] = select(0u, best_s[0], kept);
-            result[2u * a + 1u] = select(0u, best_r[0], kept);
+            let s = atomicLoad(&best_score);
+            let kept = s >= params.floor;
+            result[2u * a] = select(0u, s, kept);
+            result[2u * a + 1u] = select(0u, atomicLoad(&best_rank), kept);
         }
-        workgroupBarrier();
+        // Zero again for the next anchor: the touched bins, or all.
+        if (sparse) {
+            for (var e = lid; e < nt; e += WG) {
+                let t = touched[e];
+                atomicStore(&hist[(t >> 16u) * nb + (t & 0xffffu)], 0u);
+            }
+        } else {
+            clear(2u * nb, lid);
+        }
     }
 }
 
@@ -177,10 +290,11 @@ fn histograms(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nw
     let lid = lid3.x;
     let nb = params.n_bins;
     for (var a = wid.x; a < params.n_anchors; a += nwg.x) {
-        accumulate(a, lid);
+        accumulate(a, lid, false);
         for (var b = lid; b < 2u * nb; b += WG) {
             result[a * 2u * nb + b] = atomicLoad(&hist[b]);
         }
         workgroupBarrier();
+        clear(2u * nb, lid);
     }
 }

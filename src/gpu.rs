@@ -131,7 +131,8 @@ impl Gpu {
         };
         let info = adapter.get_info();
         let limits = adapter.limits();
-        if limits.max_compute_workgroup_storage_size < 16 * 1024 + 512 {
+        // The vote kernel's largest workgroup memory, at MAX_BINS (`src/vote/gpu.rs`).
+        if limits.max_compute_workgroup_storage_size < 22 * 1024 {
             return Err(Error::new(format!(
                 "adapter '{}' offers too little workgroup memory",
                 info.name

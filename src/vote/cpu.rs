@@ -2,6 +2,7 @@
 //! votes (`reference`) with a fraction of its work: partners in chunks of one velocity range,
 //! the floor applied before the peak search, and a sparse scan where few bins are filled.
 
+use crate::vote::chunks::{bands, long, Chunked, CHUNK};
 use crate::vote::reference::{anchor_histograms, anchor_peak};
 use crate::vote::spec::{VoteBackend, VoteInput, VoteOutput, VoteParams};
 
@@ -27,82 +28,6 @@ impl VoteBackend for CpuVote {
             .collect();
         let (score, rank) = pairs.into_iter().unzip();
         Ok(VoteOutput { score, rank })
-    }
-}
-
-/// A vote's input with its photons also in chunks of `CHUNK` consecutive indices, each chunk's
-/// photons sorted by range, with the chunk's time bounds. A partner votes inside the bins only
-/// if `|dy| * half <= (n_bins / 2) * bin_width * |dt|` (`vote_bin`), so within a chunk only the
-/// photons of a range band about the anchor can. Where one side of an anchor has `LONG`
-/// partners or more, the fast path visits the bands of the chunks they lie in alone (most
-/// partners of a long window lie far outside them) and gives the same histograms. The chunks
-/// are left empty where no anchor has such a side: nothing reads them then.
-pub struct Chunked<'a> {
-    pub input: &'a VoteInput,
-    /// Range, time and index of each chunk's photons, ascending range within each chunk (the
-    /// time copied beside the range, so that a band reads both in order).
-    y: Vec<i32>,
-    t: Vec<i32>,
-    index: Vec<u32>,
-    /// Earliest and latest time per chunk.
-    t_lo: Vec<i32>,
-    t_hi: Vec<i32>,
-}
-
-/// Photons per chunk: a band search costs about the log of a chunk, and visits the chunk's
-/// photons in the band.
-const CHUNK: usize = 32;
-
-/// Partners on one side from which the chunks' bands pay: fewer are visited one by one.
-const LONG: usize = 2 * CHUNK;
-
-/// Whether a side's partner range `lo..hi` is voted by the chunks' bands.
-fn long(lo: u32, hi: u32) -> bool {
-    (hi - lo) as usize >= LONG
-}
-
-impl<'a> Chunked<'a> {
-    pub fn new(input: &'a VoteInput) -> Chunked<'a> {
-        use rayon::prelude::*;
-        if !input
-            .part
-            .iter()
-            .any(|r| long(r[0], r[1]) || long(r[2], r[3]))
-        {
-            return Chunked {
-                input,
-                y: Vec::new(),
-                t: Vec::new(),
-                index: Vec::new(),
-                t_lo: Vec::new(),
-                t_hi: Vec::new(),
-            };
-        }
-        // Range above index in one key (the range's sign bit flipped, so that unsigned order
-        // is signed order): each chunk sorts as plain integers.
-        let mut key: Vec<u64> = (input.yq.iter().zip(0u32..))
-            .map(|(&y, j)| ((y as u32 ^ 1 << 31) as u64) << 32 | j as u64)
-            .collect();
-        key.par_chunks_mut(CHUNK).for_each(|c| c.sort_unstable());
-        let index: Vec<u32> = key.iter().map(|&k| k as u32).collect();
-        let bounds = |f: fn(i32, i32) -> i32| -> Vec<i32> {
-            input
-                .tq
-                .chunks(CHUNK)
-                .map(|c| c.iter().copied().reduce(f).unwrap_or(0))
-                .collect()
-        };
-        Chunked {
-            input,
-            y: key
-                .iter()
-                .map(|&k| ((k >> 32) as u32 ^ 1 << 31) as i32)
-                .collect(),
-            t: index.iter().map(|&j| input.tq[j as usize]).collect(),
-            index,
-            t_lo: bounds(i32::min),
-            t_hi: bounds(i32::max),
-        }
     }
 }
 
@@ -135,8 +60,7 @@ pub struct FastAnchor {
     /// `1 / (d * bin_width)` for `d` in `0..=half`, padded to a power of two so that a mask,
     /// not a bounds check, keeps the hot loop's index inside.
     inv: Vec<f64>,
-    /// The largest `|dy|` that lands in a bin at a time offset `d` in `0..=half`:
-    /// `floor((n_bins / 2) * bin_width * d / half)` (`Chunked`).
+    /// A chunk's band half-width at each time offset `d` in `0..=half` (`chunks::bands`).
     band: Vec<i32>,
     /// Triangle sums per side, padded by `max_curv + 1` bins at each end so that every offset
     /// reads inside; zero between anchors.
@@ -187,9 +111,7 @@ impl FastAnchor {
             inv: (0..(p.half + 1).next_power_of_two())
                 .map(|d| 1.0 / (d.clamp(1, p.half) as f64 * p.bin_width as f64))
                 .collect(),
-            band: (0..=p.half as i64)
-                .map(|d| (p.n_bins as i64 / 2 * p.bin_width as i64 * d / p.half as i64) as i32)
-                .collect(),
+            band: bands(p),
             tri: [vec![0; len], vec![0; len]],
             touched: [Vec::new(), Vec::new()],
             exact: p.half as u64 * p.bin_width as u64 <= 1 << 16,

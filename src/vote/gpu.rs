@@ -9,7 +9,17 @@ use std::collections::VecDeque;
 
 use crate::error::{Error, Result};
 use crate::gpu::Gpu;
-use crate::vote::spec::{VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS};
+use crate::vote::chunks::{bands, Chunked, CHUNK};
+use crate::vote::spec::{VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS, MAX_CURV};
+
+/// A dispatch's uniform: the parameters and the photons it holds.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Dispatched {
+    vote: VoteParams,
+    n_photons: u32,
+    _pad: [u32; 3],
+}
 
 /// The vote shader's source, also validated by naga in a test that needs no GPU.
 pub const VOTE_WGSL: &str = include_str!("../../shaders/vote.wgsl");
@@ -20,8 +30,12 @@ const WORKGROUPS: u32 = 4096;
 
 /// The velocity bins (per side) each pipeline's workgroup histogram holds: a vote takes the
 /// smallest that holds its `n_bins`, so a small histogram claims a fraction of the workgroup
-/// memory that a `MAX_BINS` one would (16.4 KiB), and more workgroups fit a compute unit.
+/// memory that a `MAX_BINS` one would (16 KiB of counts), and more workgroups fit a compute unit.
 const CAPACITIES: [u32; 3] = [256, 1024, MAX_BINS];
+
+/// Bins of a tile of triangle sums (the shader's `tile`): at `MAX_BINS`, four tiles; the
+/// workgroup memory is then 21.2 KiB (`Gpu::new` asks for 22).
+const TILE: u32 = 512;
 
 /// The `VoteKernel` on a `Gpu`.
 pub struct GpuVote {
@@ -39,8 +53,16 @@ impl GpuVote {
     pub fn on(gpu: Gpu) -> Result<GpuVote> {
         let pipelines = (CAPACITIES.iter())
             .map(|&cap| {
-                // Two sides and, once summed, the triangle sums at -1 ..= n_bins: see the shader.
-                let hist = [("HIST", 2.0 * (cap as f64 + 2.0))];
+                // The counts of both sides; the sparse path's touched bins, fewer than its
+                // partners, which are fewer than `n_bins / SPARSE` (the shader's 8); a tile of
+                // triangle sums, two rows of up to `TILE` bins and `MAX_CURV` on either side.
+                let tile = cap.min(TILE);
+                let hist = [
+                    ("HIST", 2.0 * cap as f64),
+                    ("TOUCHED", (cap / 8) as f64),
+                    ("TILE", tile as f64),
+                    ("TILE_ROW", (tile + 2 * MAX_CURV) as f64),
+                ];
                 Ok((
                     gpu.pipeline("vote.wgsl", VOTE_WGSL, "vote", &hist)?,
                     gpu.pipeline("vote.wgsl", VOTE_WGSL, "histograms", &hist)?,
@@ -60,8 +82,8 @@ impl GpuVote {
         &self.gpu
     }
 
-    /// Runs `pipeline` over the anchors in chunks whose photons and results fit one binding;
-    /// `per_anchor` is the number of u32 results per anchor.
+    /// Runs `pipeline` over the anchors in dispatches whose photons and results fit one
+    /// binding; `per_anchor` is the number of u32 results per anchor.
     fn run(
         &self,
         pipeline: &wgpu::ComputePipeline,
@@ -70,13 +92,17 @@ impl GpuVote {
         per_anchor: usize,
     ) -> Result<Vec<u32>> {
         let n = input.anchor.len();
+        let chunked = Chunked::new(input);
+        let bands = bands(params);
         let mut out = Vec::with_capacity(n * per_anchor);
         let mut pending = VecDeque::new();
-        let max_elems = (self.gpu.max_binding / 16).max(1024) as usize;
+        // A dispatch's photons start and end on whole chunks (`CHUNK`), which may add a chunk
+        // at each end to the span its anchors and partners need.
+        let max_elems = (self.gpu.max_binding as usize / 16).max(1024 + 2 * CHUNK) - 2 * CHUNK;
         let mut a0 = 0;
         while a0 < n {
-            // Grow the chunk while the photons its anchors and partners span, and its results,
-            // still fit one binding.
+            // Grow the dispatch while the photons its anchors and partners span, and its
+            // results, still fit one binding.
             let (mut lo, mut hi, mut a1) = (usize::MAX, 0, a0);
             while a1 < n {
                 let (r, i) = (input.part[a1], input.anchor[a1] as usize);
@@ -92,22 +118,48 @@ impl GpuVote {
             if a1 == a0 {
                 return Err(Error::new("one anchor's partners exceed the GPU's largest binding; use --backend cpu or a shorter --window"));
             }
+            let (lo, hi) = (
+                lo / CHUNK * CHUNK,
+                (hi.div_ceil(CHUNK) * CHUNK).min(input.tq.len()),
+            );
             let shift = |v: u32| v - lo as u32;
             let anchor: Vec<u32> = input.anchor[a0..a1].iter().map(|&v| shift(v)).collect();
             let part: Vec<[u32; 4]> = input.part[a0..a1].iter().map(|p| p.map(shift)).collect();
+            // Empty where no anchor votes by bands (`Chunked`): the shader reads none then.
+            let local: Vec<[i32; 4]> = (lo..hi.min(chunked.index.len()))
+                .map(|j| {
+                    [
+                        chunked.y[j],
+                        chunked.t[j],
+                        shift(chunked.index[j]) as i32,
+                        0,
+                    ]
+                })
+                .collect();
+            let bounds: Vec<[i32; 2]> = (lo / CHUNK..hi.div_ceil(CHUNK).min(chunked.t_lo.len()))
+                .map(|b| [chunked.t_lo[b], chunked.t_hi[b]])
+                .collect();
             let mut p = *params;
             p.n_anchors = (a1 - a0) as u32;
+            let dispatched = Dispatched {
+                vote: p,
+                n_photons: (hi - lo) as u32,
+                _pad: [0; 3],
+            };
             if pending.len() == 2 {
                 out.extend(self.gpu.finish(pending.pop_front().expect("two pending"))?);
             }
             pending.push_back(self.gpu.submit(
                 pipeline,
-                bytemuck::bytes_of(&p),
+                bytemuck::bytes_of(&dispatched),
                 &[
                     bytemuck::cast_slice(&input.tq[lo..hi]),
                     bytemuck::cast_slice(&input.yq[lo..hi]),
                     bytemuck::cast_slice(&anchor),
                     bytemuck::cast_slice(&part),
+                    bytemuck::cast_slice(&local),
+                    bytemuck::cast_slice(&bounds),
+                    bytemuck::cast_slice(&bands),
                 ],
                 (a1 - a0) * per_anchor,
                 [WORKGROUPS.min(p.n_anchors).max(1), 1, 1],

@@ -3,6 +3,7 @@
 //! (the fast CPU path) and `gpu` (its wgpu twin, `shaders/vote.wgsl`). Tests hold the three
 //! equal bit for bit.
 
+pub mod chunks;
 pub mod cpu;
 pub mod gpu;
 pub mod reference;

@@ -6,8 +6,13 @@ use super::*;
 #[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
 fn gpu_votes_equal_cpu_votes_bit_for_bit() {
     let gpu = gpu();
-    for seed in 0..6 {
-        let (p, input) = random_input(seed, 600 + 300 * seed as usize);
+    // Dense inputs, and sparse ones whose anchors have too few partners to fill the bins (the
+    // kernel's sparse path).
+    for (seed, n) in (0..6)
+        .map(|s| (s, 600 + 300 * s as usize))
+        .chain([(6, 150), (7, 300)])
+    {
+        let (p, input) = random_input(seed, n);
         // No floor, and one that hides at least half the anchors' scores.
         let mut scores = CpuVote
             .vote(&VoteParams { floor: 0, ..p }, &input)
@@ -20,6 +25,26 @@ fn gpu_votes_equal_cpu_votes_bit_for_bit() {
         }
         same_histograms(&gpu, &p, &input, &format!("seed {seed}"));
     }
+    // (n_bins / 2) * bin_width = half: a track falling one range quantum per time quantum
+    // votes on the lower edge of bin 0, and each chunk's partner furthest from the anchor lies
+    // on that chunk's band edge, where a band one quantum too narrow would lose it.
+    let p = VoteParams {
+        n_bins: 64,
+        bin_width: 32,
+        half: 1024,
+        min_dt: 256,
+        max_curv: 2,
+        n_anchors: 0,
+        floor: 0,
+        _pad: 0,
+    };
+    let tq: Vec<i32> = (0..3000).map(|i| i / 3 * 4).collect();
+    let yq: Vec<i32> = (0..3000)
+        .map(|i| 10_000 - i / 3 * 4 + [0, 300, -300][i as usize % 3])
+        .collect();
+    let input = VoteInput::with_all_anchors(tq, yq, p.half, p.min_dt);
+    same_votes(&gpu, &p, &input, "the steepest track");
+    same_histograms(&gpu, &p, &input, "the steepest track");
 }
 
 /// The GPU's votes equal the CPU backend's.
