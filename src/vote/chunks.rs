@@ -89,3 +89,27 @@ pub(crate) fn bands(p: &VoteParams) -> Vec<i32> {
         .map(|d| (p.n_bins as i64 / 2 * p.bin_width as i64 * d / p.half as i64) as i32)
         .collect()
 }
+
+/// The bands' hardest input, for the tests of both backends: `(n_bins / 2) * bin_width = half`,
+/// so a slope of -1 quantum per time quantum lands every partner exactly on the lower edge of
+/// bin 0, and the partner furthest from the anchor in a chunk exactly on that chunk's band
+/// edge, where a band one quantum too narrow would lose it. Three photons per time step (on
+/// the track, and above and below it), so each anchor's ranges span whole chunks.
+pub fn steepest_track() -> (VoteParams, VoteInput) {
+    let p = VoteParams {
+        n_bins: 64,
+        bin_width: 32,
+        half: 1024,
+        min_dt: 256,
+        max_curv: 2,
+        n_anchors: 0,
+        floor: 0,
+        _pad: 0,
+    };
+    let tq: Vec<i32> = (0..3000).map(|i| i / 3 * 4).collect();
+    let yq: Vec<i32> = (0..3000)
+        .map(|i| 10_000 - i / 3 * 4 + [0, 300, -300][i as usize % 3])
+        .collect();
+    let input = VoteInput::with_all_anchors(tq, yq, p.half, p.min_dt);
+    (p, input)
+}

@@ -486,25 +486,7 @@ mod tests {
 
     #[test]
     fn a_track_at_the_steepest_velocity_in_the_bins_keeps_every_vote_in_whole_chunks() {
-        // (n_bins / 2) * bin_width = half: a slope of -1 quantum per time quantum lands every
-        // partner exactly on the lower edge of bin 0, and the partner furthest from the anchor
-        // in a chunk exactly on that chunk's band edge (`Chunked`). Three photons per time step
-        // (on the track, and above and below it), so each anchor's ranges span whole chunks.
-        let p = VoteParams {
-            n_bins: 64,
-            bin_width: 32,
-            half: 1024,
-            min_dt: 256,
-            max_curv: 2,
-            n_anchors: 0,
-            floor: 0,
-            _pad: 0,
-        };
-        let tq: Vec<i32> = (0..3000).map(|i| i / 3 * 4).collect();
-        let yq: Vec<i32> = (0..3000)
-            .map(|i| 10_000 - i / 3 * 4 + [0, 300, -300][i as usize % 3])
-            .collect();
-        let input = VoteInput::with_all_anchors(tq, yq, p.half, p.min_dt);
+        let (p, input) = crate::vote::chunks::steepest_track();
         let chunked = Chunked::new(&input);
         let mut fast = FastAnchor::new(&p);
         let mut hist = vec![0; 2 * p.n_bins as usize];

@@ -25,24 +25,8 @@ fn gpu_votes_equal_cpu_votes_bit_for_bit() {
         }
         same_histograms(&gpu, &p, &input, &format!("seed {seed}"));
     }
-    // (n_bins / 2) * bin_width = half: a track falling one range quantum per time quantum
-    // votes on the lower edge of bin 0, and each chunk's partner furthest from the anchor lies
-    // on that chunk's band edge, where a band one quantum too narrow would lose it.
-    let p = VoteParams {
-        n_bins: 64,
-        bin_width: 32,
-        half: 1024,
-        min_dt: 256,
-        max_curv: 2,
-        n_anchors: 0,
-        floor: 0,
-        _pad: 0,
-    };
-    let tq: Vec<i32> = (0..3000).map(|i| i / 3 * 4).collect();
-    let yq: Vec<i32> = (0..3000)
-        .map(|i| 10_000 - i / 3 * 4 + [0, 300, -300][i as usize % 3])
-        .collect();
-    let input = VoteInput::with_all_anchors(tq, yq, p.half, p.min_dt);
+    // The track whose votes lie on the edges of the bins and of the chunks' bands.
+    let (p, input) = vbspc::vote::chunks::steepest_track();
     same_votes(&gpu, &p, &input, "the steepest track");
     same_histograms(&gpu, &p, &input, "the steepest track");
 }
