@@ -2,7 +2,9 @@
 # The GPU benchmark, for a machine with a real GPU: holds GPU == CPU on that adapter (the
 # pipeline's gpu_ tests), then times a simulated night (1 h, 1 kHz, -20 dB: about 7 million
 # photons) through `vbspc extract --backend gpu`, and a slice of it on both backends for the
-# ratio. Prints each extract's `--timings` as it goes, then one markdown table of the figures.
+# ratio, and an accuracy-against-T study (`study --builtin fig8a`, STUDY_RUNS runs a point,
+# default the spec's 100) on both. Prints each extract's `--timings` as it goes, then one
+# markdown table of the figures.
 #
 #   benches/gpu.sh [MINUTES]      MINUTES of night (default 60); SLICE=5 minutes for the ratio
 #
@@ -35,7 +37,8 @@ if [ -z "${SKIP_TESTS:-}" ]; then
 fi
 
 now() { date +%s.%N; }
-ratio() { awk -v a="$1" -v b="$2" 'BEGIN {printf "%.1f", a / b}'; }
+# A / B, to two significant figures below 10 (a software adapter's ratio is hundredths).
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN {r = a / b; printf (r >= 10 ? "%.0f" : r >= 1 ? "%.1f" : "%.2g"), r}'; }
 # extract BACKEND INPUT LABELS [env...]: runs it, prints its report, sets $wall, $vote_ms, $pairs_voted.
 extract() {
   local backend=$1 input=$2 labels=$3
@@ -63,6 +66,27 @@ echo "    labels GPU == CPU: $same"
 echo "    vote stage: cpu ($threads threads) ${cpu_vote} ms, gpu ${gpu_vote} ms: $(ratio "$cpu_vote" "$gpu_vote")x"
 echo "    whole process: cpu ${cpu_wall} s, gpu ${gpu_wall} s: $(ratio "$cpu_wall" "$gpu_wall")x"
 
+echo "== study: fig8a on both backends"
+study() {
+  local backend=$1 dir=$2
+  shift 2
+  local t0
+  t0=$(now)
+  rm -rf "$dir"
+  env "$@" "$bin" study --builtin fig8a ${STUDY_RUNS:+--runs "$STUDY_RUNS"} --out "$dir" \
+    --backend "$backend" --quiet 2>&1 | grep -v XDG_RUNTIME || true
+  wall=$(awk -v a="$t0" -v b="$(now)" 'BEGIN {printf "%.2f", b - a}')
+}
+study gpu "$out/study.gpu"
+study_gpu=$wall
+study cpu "$out/study.cpu" RAYON_NUM_THREADS="$threads"
+study_cpu=$wall
+study_same=no
+cmp -s "$out/study.gpu/runs.csv" "$out/study.cpu/runs.csv" &&
+  cmp -s "$out/study.gpu/summary.csv" "$out/study.cpu/summary.csv" && study_same=yes
+study_runs=$(($(wc -l <"$out/study.cpu/runs.csv") - 1))
+echo "    $study_runs runs: cpu ${study_cpu} s, gpu ${study_gpu} s: $(ratio "$study_cpu" "$study_gpu")x; files GPU == CPU: $study_same"
+
 echo "== night: $minutes min on the GPU"
 "$bin" simulate --preset night --duration $((minutes * 60)) --output "$out/night.csv" 2>&1 | grep -v XDG_RUNTIME
 extract gpu "$out/night.csv" "$out/night.gpu.csv"
@@ -76,7 +100,10 @@ adapter=$("$bin" devices 2>&1 | grep -v XDG_RUNTIME | head -1)
 echo
 echo "GPU: $adapter; CPU: $threads threads of $(nproc) cores"
 echo
-echo "| scene | photons | pairs voted | vote stage CPU | vote stage GPU | CPU / GPU | whole process CPU | whole process GPU | CPU / GPU | labels GPU == CPU |"
-echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"
-echo "| night, $slice min | $(photons "$out/slice.csv") | $slice_pairs | ${cpu_vote} ms | ${gpu_vote} ms | $(ratio "$cpu_vote" "$gpu_vote") | ${cpu_wall} s | ${gpu_wall} s | $(ratio "$cpu_wall" "$gpu_wall") | $same |"
-echo "| night, $minutes min (F1 $f1) | $(photons "$out/night.csv") | $night_pairs | - | ${night_vote} ms | - | - | ${night_wall} s | - | - |"
+# Mpairs/s of a vote stage: PAIRS over MS.
+rate() { awk -v p="$1" -v ms="$2" 'BEGIN {printf "%.0f", p / ms / 1e3}'; }
+echo "| run | photons | pairs voted | vote stage CPU | vote stage GPU | Mpairs/s CPU | Mpairs/s GPU | CPU / GPU | whole process CPU | whole process GPU | CPU / GPU | GPU == CPU |"
+echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
+echo "| night, $slice min | $(photons "$out/slice.csv") | $slice_pairs | ${cpu_vote} ms | ${gpu_vote} ms | $(rate "$slice_pairs" "$cpu_vote") | $(rate "$slice_pairs" "$gpu_vote") | $(ratio "$cpu_vote" "$gpu_vote") | ${cpu_wall} s | ${gpu_wall} s | $(ratio "$cpu_wall" "$gpu_wall") | $same |"
+echo "| night, $minutes min (F1 $f1) | $(photons "$out/night.csv") | $night_pairs | - | ${night_vote} ms | - | $(rate "$night_pairs" "$night_vote") | - | - | ${night_wall} s | - | - |"
+echo "| study fig8a, $study_runs runs | - | - | - | - | - | - | - | ${study_cpu} s | ${study_gpu} s | $(ratio "$study_cpu" "$study_gpu") | $study_same |"
