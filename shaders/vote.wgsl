@@ -68,12 +68,12 @@ var<workgroup> side_max: array<atomic<u32>, 2>;
 var<workgroup> best_score: atomic<u32>;
 var<workgroup> best_rank: atomic<u32>;
 
-// An anchor takes the sparse path where SPARSE times its partners are fewer than its bins: the
-// dense path costs about 40 workgroup loads a bin, the sparse one about 300 a touched bin.
+// An anchor takes the sparse path where SPARSE times its partners are fewer than its bins: its
+// scan, three candidates a touched bin at each offset, then visits under 3/8 of the dense
+// scan's candidates (one a bin).
 const SPARSE: u32 = 8u;
 
-// Floor division for b > 0 (WGSL's `/` truncates towards zero), with one division: lavapipe
-// divides one lane at a time.
+// Floor division for b > 0 (WGSL's `/` truncates towards zero), with one division.
 fn floor_div(a: i32, b: i32) -> i32 {
     let q = a / b;
     return select(q, q - 1, (q * b != a) && (a < 0));
@@ -185,7 +185,7 @@ fn better(s: u32, r: u32, bs: u32, br: u32) -> bool {
 
 // The peak of the anchor's votes: this invocation's best (score, rank) among its candidates.
 // The triangle sums are built a tile of bins at a time into plain workgroup memory, which the
-// scan reads (lavapipe runs a workgroup atomic one lane at a time, a plain load eight at once).
+// scan reads: two plain loads a candidate, not six atomic ones.
 // The sparse path scores only the candidates next to a touched bin (bin k reads tri(0, k - c)
 // and tri(1, k + c), so a touched bin m of side 0 is read by k = m + c, one of side 1 by
 // k = m - c), the dense path every candidate; in any order, ties to the smaller rank.
@@ -222,8 +222,7 @@ fn peak(sparse: bool, n_touched: u32, lid: u32) -> vec2<u32> {
         }
         workgroupBarrier();
         let bound = atomicLoad(&side_max[0]) + atomicLoad(&side_max[1]);
-        // Loops over offsets and bins, not one index decoded: lavapipe divides one lane at a
-        // time.
+        // Loops over offsets and bins, not one index decoded by division.
         let n = select(0u, select(width, near, sparse), bound >= params.floor);
         for (var o = 0u; o <= 2u * mc; o++) {
             let c = offset(o);
