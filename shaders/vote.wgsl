@@ -29,7 +29,8 @@ struct Params {
 }
 
 const WG: u32 = 64u;
-// Photons per chunk and the partners from which a side is voted by bands (`src/vote/chunks.rs`).
+// Photons per chunk and the partners from which a side is voted by bands: `src/vote/chunks.rs`'s,
+// which a test holds equal.
 const CHUNK: u32 = 32u;
 const LONG: u32 = 64u;
 
@@ -68,9 +69,8 @@ var<workgroup> side_max: array<atomic<u32>, 2>;
 var<workgroup> best_score: atomic<u32>;
 var<workgroup> best_rank: atomic<u32>;
 
-// An anchor takes the sparse path where SPARSE times its partners are fewer than its bins: its
-// scan, three candidates a touched bin at each offset, then visits under 3/8 of the dense
-// scan's candidates (one a bin).
+// An anchor takes the sparse path where SPARSE times its partners are fewer than its bins:
+// `src/vote/gpu.rs`'s, which says why and sizes `touched` by it (a test holds them equal).
 const SPARSE: u32 = 8u;
 
 // Floor division for b > 0 (WGSL's `/` truncates towards zero), with one division.

@@ -37,6 +37,8 @@ pub struct Gpu {
     named: bool,
     /// The largest buffer one binding may hold (bytes).
     pub max_binding: u64,
+    /// The workgroup memory one workgroup may hold (bytes).
+    pub max_workgroup_memory: u32,
     /// Nanoseconds per timestamp tick, where the adapter has timestamp queries.
     tick_ns: Option<f64>,
     /// GPU-side time of all dispatches so far (ns), from the timestamps.
@@ -131,13 +133,6 @@ impl Gpu {
         };
         let info = adapter.get_info();
         let limits = adapter.limits();
-        // The vote kernel's largest workgroup memory, at MAX_BINS (`src/vote/gpu.rs`).
-        if limits.max_compute_workgroup_storage_size < 22 * 1024 {
-            return Err(Error::new(format!(
-                "adapter '{}' offers too little workgroup memory",
-                info.name
-            )));
-        }
         let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("vbspc"),
@@ -170,6 +165,7 @@ impl Gpu {
             info,
             named,
             max_binding,
+            max_workgroup_memory: limits.max_compute_workgroup_storage_size,
             tick_ns,
             device_ns: Arc::new(AtomicU64::new(0)),
             lost,

@@ -29,7 +29,7 @@ pub struct Chunked<'a> {
 pub(crate) const CHUNK: usize = 32;
 
 /// Partners on one side from which the chunks' bands pay: fewer are visited one by one.
-const LONG: usize = 2 * CHUNK;
+pub(crate) const LONG: usize = 2 * CHUNK;
 
 /// Whether a side's partner range `lo..hi` is voted by the chunks' bands.
 pub(crate) fn long(lo: u32, hi: u32) -> bool {

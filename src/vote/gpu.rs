@@ -1,9 +1,10 @@
 //! `GpuVote`, the GPU backend of the votes (`shaders/vote.wgsl`), with the same integer
 //! semantics as `CpuVote`, so both give bit-identical results.
 //!
-//! All anchors of a vote go through a few large dispatches, chunked so that every binding fits
-//! the adapter's `max_storage_buffer_binding_size`; one readback per chunk, never per window.
-//! Two chunks are in flight at once, so the next chunk's upload overlaps this one's compute.
+//! All anchors of a vote go through a few large dispatches, each as large as every binding
+//! allows (the adapter's `max_storage_buffer_binding_size`); one readback per dispatch, never
+//! per window. Two dispatches are in flight at once, so the next one's upload overlaps this
+//! one's compute.
 
 use std::collections::VecDeque;
 
@@ -30,12 +31,38 @@ const WORKGROUPS: u32 = 4096;
 
 /// The velocity bins (per side) each pipeline's workgroup histogram holds: a vote takes the
 /// smallest that holds its `n_bins`, so a small histogram claims a fraction of the workgroup
-/// memory that a `MAX_BINS` one would (16 KiB of counts), and more workgroups fit a compute unit.
+/// memory that a `MAX_BINS` one would (`workgroup_bytes`), and more workgroups fit a compute
+/// unit.
 const CAPACITIES: [u32; 3] = [256, 1024, MAX_BINS];
 
-/// Bins of a tile of triangle sums (the shader's `tile`): at `MAX_BINS`, four tiles; the
-/// workgroup memory is then 21.2 KiB (`Gpu::new` asks for 22).
+/// Bins of a tile of triangle sums (the shader's `tile`): at `MAX_BINS`, four tiles.
 const TILE: u32 = 512;
+
+/// An anchor takes the shader's sparse path where `SPARSE` times its partners are fewer than
+/// its bins: its scan, three candidates a touched bin at each offset, then visits under 3/8 of
+/// the dense scan's candidates (one a bin).
+const SPARSE: u32 = 8;
+
+/// The shader's `override` constants for a pipeline of `cap` bins a side: the counts of both
+/// sides; the sparse path's touched bins, at most one a partner, so fewer than
+/// `cap / SPARSE`; a tile of triangle sums, two rows of up to `TILE` bins and `MAX_CURV` on
+/// either side.
+fn constants(cap: u32) -> [(&'static str, f64); 4] {
+    let tile = cap.min(TILE);
+    [
+        ("HIST", (2 * cap) as f64),
+        ("TOUCHED", (cap / SPARSE) as f64),
+        ("TILE", tile as f64),
+        ("TILE_ROW", (tile + 2 * MAX_CURV) as f64),
+    ]
+}
+
+/// The workgroup memory of a pipeline of `cap` bins a side (bytes): its arrays, and five
+/// counters (touched, each side's largest sum, the best score and rank).
+fn workgroup_bytes(cap: u32) -> u32 {
+    let tile = cap.min(TILE);
+    4 * (2 * cap + cap / SPARSE + 2 * (tile + 2 * MAX_CURV) + 5)
+}
 
 /// The `VoteKernel` on a `Gpu`.
 pub struct GpuVote {
@@ -51,21 +78,19 @@ impl GpuVote {
     }
 
     pub fn on(gpu: Gpu) -> Result<GpuVote> {
+        let need = workgroup_bytes(MAX_BINS);
+        if gpu.max_workgroup_memory < need {
+            return Err(Error::new(format!(
+                "adapter '{}' offers {} bytes of workgroup memory, and the vote kernel needs {need}; use --backend cpu",
+                gpu.info.name, gpu.max_workgroup_memory
+            )));
+        }
         let pipelines = (CAPACITIES.iter())
             .map(|&cap| {
-                // The counts of both sides; the sparse path's touched bins, fewer than its
-                // partners, which are fewer than `n_bins / SPARSE` (the shader's 8); a tile of
-                // triangle sums, two rows of up to `TILE` bins and `MAX_CURV` on either side.
-                let tile = cap.min(TILE);
-                let hist = [
-                    ("HIST", 2.0 * cap as f64),
-                    ("TOUCHED", (cap / 8) as f64),
-                    ("TILE", tile as f64),
-                    ("TILE_ROW", (tile + 2 * MAX_CURV) as f64),
-                ];
+                let constants = constants(cap);
                 Ok((
-                    gpu.pipeline("vote.wgsl", VOTE_WGSL, "vote", &hist)?,
-                    gpu.pipeline("vote.wgsl", VOTE_WGSL, "histograms", &hist)?,
+                    gpu.pipeline("vote.wgsl", VOTE_WGSL, "vote", &constants)?,
+                    gpu.pipeline("vote.wgsl", VOTE_WGSL, "histograms", &constants)?,
                 ))
             })
             .collect::<Result<_>>()?;
@@ -203,5 +228,26 @@ mod tests {
     #[test]
     fn the_vote_shader_parses_and_validates() {
         crate::gpu::validate_wgsl(VOTE_WGSL);
+    }
+
+    #[test]
+    fn the_shader_takes_the_chunks_and_the_sparse_rule_of_the_host() {
+        use crate::vote::chunks::LONG;
+        // Its constants are the ones the host lays the chunks out by and sizes `touched` by.
+        for (name, value) in [
+            ("CHUNK", CHUNK),
+            ("LONG", LONG),
+            ("SPARSE", SPARSE as usize),
+        ] {
+            let line = format!("const {name}: u32 = {value}u;");
+            assert!(VOTE_WGSL.contains(&line), "vote.wgsl lacks `{line}`");
+        }
+    }
+
+    #[test]
+    fn the_largest_pipeline_fits_the_workgroup_memory_of_lavapipe() {
+        // 21 652 bytes at MAX_BINS, under lavapipe's 32 KiB (and every desktop GPU's).
+        assert_eq!(workgroup_bytes(MAX_BINS), 21_652);
+        assert!(CAPACITIES.iter().all(|&c| workgroup_bytes(c) <= 32 * 1024));
     }
 }
