@@ -330,11 +330,11 @@ fn search_pass(
     // is adopted where nothing was found, and contests the track it overlaps where something
     // was (or is adopted beside them where it overlaps none). The chain follows the strongest
     // target, so after one that brought a target of its own the search runs again without
-    // the found targets' photons, for the next. A found track dense enough that every
-    // block surely holds its photons had evidence everywhere, and the chain would only follow
-    // it. A fixed window (`--window`, a study of accuracy against T) asks for that window's
+    // the found targets' photons, for the next. A found track whose photons lie in every
+    // block (or surely would) had evidence everywhere, and the chain would only follow it.
+    // A fixed window (`--window`, a study of accuracy against T) asks for that window's
     // votes alone.
-    let dense = found.iter().any(|(m, _)| dense(m.len()));
+    let dense = found.iter().any(|(m, _)| dense(pass, cfg, m));
     // The search's rigid curves, where the windows found tracks for them to contest.
     let mut rigid = None;
     let mut chain = Vec::new();

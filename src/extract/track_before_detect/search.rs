@@ -12,13 +12,21 @@ use crate::extract::track_before_detect::grid::{
 };
 use crate::photons::Photons;
 
-/// Whether a track of `n` photons is one that every block surely holds some of: with
-/// `n / BLOCKS` a block on average, the chance that any block holds none is
-/// `BLOCKS e^(-n / BLOCKS)`, below 1 % here. Such a track had evidence all along; the chain,
-/// which follows the strongest target, would follow it.
-pub(crate) fn dense(n: usize) -> bool {
+/// Whether a found track (its photons, time-order indices) has evidence in every block, so that
+/// the chain, which follows the strongest target, would only follow it: its photons lie in
+/// every block, or are so many that every block surely holds some (with `n / BLOCKS` a block on
+/// average, the chance that any block holds none is `BLOCKS e^(-n / BLOCKS)`, below 1 % here).
+pub(crate) fn dense(pass: &Pass, cfg: &Config, members: &[usize]) -> bool {
     let blocks = BLOCKS as f64;
-    n as f64 >= blocks * (100.0 * blocks).ln()
+    if members.len() as f64 >= blocks * (100.0 * blocks).ln() {
+        return true;
+    }
+    let g = Grid::new(pass, cfg);
+    let mut held = [false; BLOCKS];
+    for &i in members {
+        held[g.block_of(pass.t[i])] = true;
+    }
+    held.iter().all(|&h| h)
 }
 
 /// Chains smoothed into seeds: those of the two turns with the largest totals. On a faint
