@@ -19,6 +19,7 @@ use rand::{Rng, SeedableRng};
 use crate::config::Config;
 use crate::extract::judge::{band_half, chance_in_band};
 use crate::extract::pass::Pass;
+use crate::vote::cpu::avx2;
 
 /// Triples drawn per stretch, at most: a stretch with signal as one photon in `k` finds a triple
 /// of signal photons with probability `1 - (1 - k^-3)^TRIPLES`, two in three at `k = 27`.
@@ -40,6 +41,9 @@ pub(crate) fn triple_seeds(pass: &Pass, cfg: &Config, taken: &[bool]) -> Vec<Vec
     // The significance test's band (docs/algorithm.md 8.1), in which each seed is then judged.
     let band = band_half(cfg);
     let free: Vec<usize> = (0..pass.len()).filter(|&i| !taken[i]).collect();
+    // Their epochs and ranges side by side, so that a parabola's count runs over contiguous
+    // arrays, several photons an instruction.
+    let (ft, fy): (Vec<f64>, Vec<f64>) = free.iter().map(|&i| (pass.t[i], pass.y[i])).unzip();
     let (t0, t1) = (pass.t[0], pass.t[pass.len() - 1]);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(TRIPLE_SEED);
     let mut seeds: Vec<(f64, Vec<usize>)> = Vec::new();
@@ -69,6 +73,7 @@ pub(crate) fn triple_seeds(pass: &Pass, cfg: &Config, taken: &[bool]) -> Vec<Vec
                     .copied()
                     .filter(move |&i| (pass.y[i] - c.at(pass.t[i])).abs() <= band)
             };
+            let (t, y) = (&ft[lo..hi], &fy[lo..hi]);
             let mut best: Option<(usize, Parabola)> = None;
             // A stretch of few photons holds fewer distinct triples than the draws: each once.
             let [n0, n1, n2] = thirds.map(<[usize]>::len);
@@ -86,7 +91,7 @@ pub(crate) fn triple_seeds(pass: &Pass, cfg: &Config, taken: &[bool]) -> Vec<Vec
                 let Some(c) = Parabola::through(pass, p) else {
                     continue;
                 };
-                let n = in_band(c).count();
+                let n = band_count(t, y, c, band);
                 if best.is_none_or(|(b, _)| n > b) {
                     best = Some((n, c));
                 }
@@ -100,6 +105,32 @@ pub(crate) fn triple_seeds(pass: &Pass, cfg: &Config, taken: &[bool]) -> Vec<Vec
     }
     seeds.sort_by(|a, b| b.0.total_cmp(&a.0));
     seeds.into_iter().map(|(_, s)| s).collect()
+}
+
+/// The photons of epochs `t` and ranges `y` within `band` of `c`: the same test as the
+/// seed's own (`in_band`), in the AVX2 build where the processor has it.
+fn band_count(t: &[f64], y: &[f64], c: Parabola, band: f64) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if avx2() {
+        // SAFETY: `avx2` is set only where the processor reports AVX2.
+        return unsafe { band_count_avx2(t, y, c, band) };
+    }
+    band_count_plain(t, y, c, band)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn band_count_avx2(t: &[f64], y: &[f64], c: Parabola, band: f64) -> usize {
+    band_count_plain(t, y, c, band)
+}
+
+/// Counted as integers, without a branch, so that the loop vectorises.
+#[inline(always)]
+fn band_count_plain(t: &[f64], y: &[f64], c: Parabola, band: f64) -> usize {
+    let n: u64 = (t.iter().zip(y))
+        .map(|(&t, &y)| u64::from((y - c.at(t)).abs() <= band))
+        .sum();
+    n as usize
 }
 
 /// The stream of triples is fixed, so a pass always gives the same seeds.
@@ -128,6 +159,7 @@ impl Parabola {
         })
     }
 
+    #[inline(always)]
     fn at(&self, t: f64) -> f64 {
         let x = t - self.t1;
         self.c[0] + x * (self.c[1] + x * self.c[2])
