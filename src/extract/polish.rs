@@ -2,6 +2,8 @@
 //! near it, weighted by their posterior probability of being signal, then every photon labelled
 //! by the track it fits best.
 
+use rayon::prelude::*;
+
 use crate::config::Config;
 use crate::extract::pass::Pass;
 use crate::extract::track::Track;
@@ -22,7 +24,9 @@ use crate::stats::{chauvenet, f1_cut, mixture};
 /// under the mixture they count as noise wherever the curve passes.
 pub(crate) fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Config) {
     for (members, track) in found.iter_mut() {
+        // The tries are independent: one a thread, in degree order.
         let tries: Vec<Polished> = (cfg.max_degree.min(1)..=cfg.max_degree)
+            .into_par_iter()
             .filter_map(|d| polish_at(pass, track, pass.model(d), 2 * (cfg.max_degree + 2)))
             .collect();
         match most_likely(pass, track.fit.span(), &tries) {
