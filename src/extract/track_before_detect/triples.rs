@@ -172,6 +172,34 @@ mod tests {
     use crate::photons::Photons;
 
     #[test]
+    fn the_band_count_is_the_seed_tests_count_in_either_build() {
+        // Photons and parabolas drawn at random, some photons on the band's edge: the
+        // vectorised count (AVX2 where present, and the plain build) is the photon-by-photon
+        // test's.
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let t: Vec<f64> = (0..1001).map(|k| 0.1 * k as f64).collect();
+        for _ in 0..50 {
+            let c = Parabola {
+                t1: rng.gen_range(0.0..100.0),
+                c: [rng.gen_range(-1.0..1.0), rng.gen_range(-0.1..0.1), 1e-3],
+            };
+            let band = rng.gen_range(0.01..0.5);
+            let y: Vec<f64> = (t.iter())
+                .map(|&t| match rng.gen_range(0..4) {
+                    0 => c.at(t) + band,
+                    1 => c.at(t) - band,
+                    _ => c.at(t) + rng.gen_range(-2.0..2.0) * band,
+                })
+                .collect();
+            let each = (t.iter().zip(&y))
+                .filter(|&(&t, &y)| (y - c.at(t)).abs() <= band)
+                .count();
+            assert_eq!(band_count(&t, &y, c, band), each);
+            assert_eq!(band_count_plain(&t, &y, c, band), each);
+        }
+    }
+
+    #[test]
     fn a_sparse_track_under_a_wide_gate_seeds_the_search_and_noise_alone_only_chance() {
         // 200 s at 10 Hz, a 1 km gate with a noise photon on a third of the pulses, and a track
         // curving by 40 m seen on one pulse in twenty-five (80 photons, 1 cm jitter): the grid
