@@ -421,3 +421,30 @@ fn a_grid_too_large_is_refused() {
     };
     assert_eq!(seed_of(&faint(4).photons, &cfg).unwrap(), None);
 }
+
+#[test]
+fn a_track_with_photons_in_every_block_or_many_photons_is_dense() {
+    // The Table 1 preset's pass (20 s, 32 blocks of 0.625 s): its signal photons, 107, lie in
+    // every block; without those of one block they do not, and fewer than `32 ln 3200` (258.3)
+    // do not make the rest sure to; 259 photons of half the pass do.
+    let sim = simulate(&Scenario::preset("table1").unwrap());
+    let pass = Pass::new(&sim.photons).unwrap();
+    let cfg = Config::default();
+    let signal: Vec<usize> = (0..pass.len())
+        .filter(|&i| sim.truth[pass.idx[i] as usize] != 0)
+        .collect();
+    assert!(signal.len() < 259);
+    assert!(dense(&pass, &cfg, &signal));
+    let g = Grid::new(&pass, &cfg);
+    let block = g.block_of(pass.t[signal[signal.len() / 2]]);
+    let gapped: Vec<usize> = (signal.iter().copied())
+        .filter(|&i| g.block_of(pass.t[i]) != block)
+        .collect();
+    assert!(!dense(&pass, &cfg, &gapped));
+    let first_half: Vec<usize> = (0..pass.len())
+        .filter(|&i| g.block_of(pass.t[i]) < BLOCKS / 2)
+        .take(259)
+        .collect();
+    assert_eq!(first_half.len(), 259);
+    assert!(dense(&pass, &cfg, &first_half));
+}
