@@ -65,8 +65,9 @@ impl Poly {
         let slope = 1.0 / self.stretch(self.u(t));
         let x = (t - self.t0) / self.scale;
         let n = self.c.len();
-        // On the stack where it fits: this runs for every photon near a growing track.
-        let (mut stack, mut heap) = ([0.0; 8], Vec::new());
+        // On the stack where it fits (every degree a pass's trend takes, `PASS_DEGREE`): this
+        // runs for every photon near a growing track, and for every return of a pass's trend.
+        let (mut stack, mut heap) = ([0.0; PASS_DEGREE + 1], Vec::new());
         let phi: &mut [f64] = if n <= stack.len() {
             &mut stack[..n]
         } else {
