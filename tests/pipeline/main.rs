@@ -42,8 +42,6 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-/// The GPU backend, or `None` off CI when this machine has no adapter. In CI (CI=true) a
-/// missing adapter fails the test: the GPU path must never be skipped silently there.
 /// The GPU backend; a GPU test that runs without an adapter fails, saying why. The GPU tests are
 /// `#[ignore]`d: `scripts/test` (and so CI) includes them wherever a Vulkan driver is present,
 /// lavapipe too, so without one they are counted as ignored, never as passed.
