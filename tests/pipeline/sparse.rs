@@ -121,10 +121,11 @@ const LEO: Orbit = Orbit {
     gap: (-60.0, -10.0),
 };
 
-/// Passes of the 40 drawn (`Orbit::drawn`) found with F1 >= 0.95: 35 are, and each of the
-/// growth's mechanisms for this class (the seed's own spread, each step's trim, a degree that
-/// must predict: docs/algorithm.md 16.2) costs one of them when left out.
-const FOUND: usize = 35;
+/// Passes found with F1 >= 0.95 of three draws of 40 (`Orbit::drawn(1000 + k)`, `3000 + k`,
+/// `4000 + k`): each of the growth's mechanisms for this class (the seed's own spread, each
+/// step's trim, a degree that must predict: docs/algorithm.md 16.2) costs one of the first
+/// draw's when left out, and the triples' squared-range parabolas (10.10) one of the third's.
+const FOUND: [(u64, usize); 3] = [(1000, 35), (3000, 37), (4000, 40)];
 
 fn f1_of_orbit(o: &Orbit, seed: u64) -> (f64, usize) {
     let (photons, truth) = o.simulate(seed);
@@ -179,12 +180,17 @@ fn most_mlrs_like_passes_of_sixty_returns_over_six_minutes_are_found() {
 
 #[test]
 fn most_passes_of_the_sparse_class_are_found_and_noise_alone_is_silent() {
-    // 40 passes drawn over the class; the bound sits below what the method reaches on these
+    // Three draws of 40 passes over the class; each bound is what the method reaches on those
     // seeds (docs/algorithm.md, section 16, names the ones it misses and why).
-    let found = (0..40)
-        .filter(|&k| f1_of_orbit(&Orbit::drawn(1000 + k), k).0 >= 0.95)
-        .count();
-    assert!(found >= FOUND, "{found} of 40 sparse passes found");
+    for (base, bound) in FOUND {
+        let found = (0..40)
+            .filter(|&k| f1_of_orbit(&Orbit::drawn(base + k), k).0 >= 0.95)
+            .count();
+        assert!(
+            found >= bound,
+            "{found} of 40 sparse passes found from {base}"
+        );
+    }
     for k in 0..100 {
         let o = Orbit {
             returns: 0.0,

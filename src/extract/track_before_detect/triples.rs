@@ -41,12 +41,18 @@ pub(crate) fn triple_seeds(pass: &Pass, cfg: &Config, taken: &[bool]) -> Vec<Vec
     // The significance test's band (docs/algorithm.md 8.1), in which each seed is then judged.
     let band = band_half(cfg);
     let free: Vec<usize> = (0..pass.len()).filter(|&i| !taken[i]).collect();
-    // Their epochs and ranges side by side, so that a parabola's count runs over contiguous
-    // arrays, several photons an instruction.
-    let (ft, fy): (Vec<f64>, Vec<f64>) = free.iter().map(|&i| (pass.t[i], pass.y[i])).unzip();
+    // Each family's values and bands side by side, so that a curve's count runs over
+    // contiguous arrays, several photons an instruction.
+    let ft: Vec<f64> = free.iter().map(|&i| pass.t[i]).collect();
+    // Where the ranges are an orbit's, squared-range parabolas too (their seeds after all the
+    // gate track's: they serve where no long stretch's parabola holds the track).
+    let mut families = vec![Family::gate(pass, &free, band)];
+    if pass.orbital {
+        families.push(Family::squared(pass, &free, band));
+    }
     let (t0, t1) = (pass.t[0], pass.t[pass.len() - 1]);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(TRIPLE_SEED);
-    let mut seeds: Vec<(f64, Vec<usize>)> = Vec::new();
+    let mut seeds: Vec<(usize, f64, Vec<usize>)> = Vec::new();
     // Each stretch length's stretches hold every photon about twice.
     let counted = 2 * free.len() * LENGTHS.count();
     let triples = TRIPLES.min(COUNTS / counted.max(1)).max(1);
@@ -56,79 +62,115 @@ pub(crate) fn triple_seeds(pass: &Pass, cfg: &Config, taken: &[bool]) -> Vec<Vec
         while start < t1 {
             let span = (start, (start + len).min(t1));
             start += 0.5 * len;
-            let lo = free.partition_point(|&i| pass.t[i] < span.0);
-            let hi = free.partition_point(|&i| pass.t[i] <= span.1);
-            let here = &free[lo..hi];
+            let lo = ft.partition_point(|&t| t < span.0);
+            let hi = ft.partition_point(|&t| t <= span.1);
             let third = |k: f64| {
-                let a = here.partition_point(|&i| pass.t[i] < span.0 + k * len / 3.0);
-                let b = here.partition_point(|&i| pass.t[i] < span.0 + (k + 1.0) * len / 3.0);
-                &here[a..b]
+                let a = lo + ft[lo..hi].partition_point(|&t| t < span.0 + k * len / 3.0);
+                let b = lo + ft[lo..hi].partition_point(|&t| t < span.0 + (k + 1.0) * len / 3.0);
+                a..b
             };
             let thirds = [third(0.0), third(1.0), third(2.0)];
             if thirds.iter().any(|s| s.len() < PER_THIRD) {
                 continue;
             }
-            let in_band = |c: Parabola| {
-                here.iter()
-                    .copied()
-                    .filter(move |&i| (pass.y[i] - c.at(pass.t[i])).abs() <= band)
-            };
-            let (t, y) = (&ft[lo..hi], &fy[lo..hi]);
-            let mut best: Option<(usize, Parabola)> = None;
+            let t = &ft[lo..hi];
+            let mut best: Vec<Option<(usize, Parabola)>> = vec![None; families.len()];
             // A stretch of few photons holds fewer distinct triples than the draws: each once.
-            let [n0, n1, n2] = thirds.map(<[usize]>::len);
+            let [n0, n1, n2] = thirds.clone().map(|s| s.len());
             let every = n0 * n1 * n2 <= triples;
             for d in 0..if every { n0 * n1 * n2 } else { triples } {
                 let p = if every {
                     [
-                        thirds[0][d % n0],
-                        thirds[1][d / n0 % n1],
-                        thirds[2][d / (n0 * n1)],
+                        thirds[0].start + d % n0,
+                        thirds[1].start + d / n0 % n1,
+                        thirds[2].start + d / (n0 * n1),
                     ]
                 } else {
-                    thirds.map(|s| s[rng.gen_range(0..s.len())])
+                    thirds.clone().map(|s| rng.gen_range(s))
                 };
-                let Some(c) = Parabola::through(pass, p) else {
-                    continue;
-                };
-                let n = band_count(t, y, c, band);
-                if best.is_none_or(|(b, _)| n > b) {
-                    best = Some((n, c));
+                for (k, f) in families.iter().enumerate() {
+                    let Some(c) = Parabola::through(p.map(|i| (ft[i], f.v[i]))) else {
+                        continue;
+                    };
+                    let n = band_count(t, &f.v[lo..hi], &f.band[lo..hi], c);
+                    if best[k].is_none_or(|(b, _)| n > b) {
+                        best[k] = Some((n, c));
+                    }
                 }
             }
-            // A triple alone is what every draw gives; a parabola holding more is a candidate.
-            if let Some((n, c)) = best.filter(|&(n, _)| n > 3) {
+            // A triple alone is what every draw gives; a curve holding more is a candidate.
+            for (k, (f, best)) in families.iter().zip(best).enumerate() {
+                let Some((n, c)) = best.filter(|&(n, _)| n > 3) else {
+                    continue;
+                };
                 let chance = chance_in_band(pass, span, cfg);
-                seeds.push((n as f64 - chance, in_band(c).collect()));
+                let members = (lo..hi)
+                    .filter(|&i| (f.v[i] - c.at(ft[i])).abs() <= f.band[i])
+                    .map(|i| free[i])
+                    .collect();
+                seeds.push((k, n as f64 - chance, members));
             }
         }
     }
-    seeds.sort_by(|a, b| b.0.total_cmp(&a.0));
-    seeds.into_iter().map(|(_, s)| s).collect()
+    seeds.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
+    seeds.into_iter().map(|(_, _, s)| s).collect()
 }
 
-/// The photons of epochs `t` and ranges `y` within `band` of `c`: the same test as the
-/// seed's own (`in_band`), in the AVX2 build where the processor has it.
-fn band_count(t: &[f64], y: &[f64], c: Parabola, band: f64) -> usize {
+/// A family of curves a triple proposes, as the values a parabola in time runs through and each
+/// photon's band about it.
+struct Family {
+    v: Vec<f64>,
+    band: Vec<f64>,
+}
+
+impl Family {
+    /// Parabolas in the gate track's residual `y`: over a long stretch the gate, centred on
+    /// the station's prediction, has taken out most of the orbit's motion.
+    fn gate(pass: &Pass, free: &[usize], band: f64) -> Family {
+        Family {
+            v: free.iter().map(|&i| pass.y[i]).collect(),
+            band: vec![band; free.len()],
+        }
+    }
+
+    /// Parabolas in the squared range (`r^2 - r_0^2`, whose band is `2 r` times the range's):
+    /// a circular orbit's squared range from a station is `A - B cos(w t)`, a parabola to
+    /// its fourth-order term, within a centimetre over 20 s of a 3 000 km orbit and over
+    /// seconds of a low one, whatever the gate track's error there (docs/algorithm.md 10.10).
+    fn squared(pass: &Pass, free: &[usize], band: f64) -> Family {
+        let r0 = pass.r[0];
+        Family {
+            v: free
+                .iter()
+                .map(|&i| (pass.r[i] - r0) * (pass.r[i] + r0))
+                .collect(),
+            band: free.iter().map(|&i| 2.0 * pass.r[i].abs() * band).collect(),
+        }
+    }
+}
+
+/// The photons of epochs `t` and values `v` within their `band` of `c`: the same test as the
+/// seed's own, in the AVX2 build where the processor has it.
+fn band_count(t: &[f64], v: &[f64], band: &[f64], c: Parabola) -> usize {
     #[cfg(target_arch = "x86_64")]
     if avx2() {
         // SAFETY: `avx2` is set only where the processor reports AVX2.
-        return unsafe { band_count_avx2(t, y, c, band) };
+        return unsafe { band_count_avx2(t, v, band, c) };
     }
-    band_count_plain(t, y, c, band)
+    band_count_plain(t, v, band, c)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn band_count_avx2(t: &[f64], y: &[f64], c: Parabola, band: f64) -> usize {
-    band_count_plain(t, y, c, band)
+fn band_count_avx2(t: &[f64], v: &[f64], band: &[f64], c: Parabola) -> usize {
+    band_count_plain(t, v, band, c)
 }
 
 /// Counted as integers, without a branch, so that the loop vectorises.
 #[inline(always)]
-fn band_count_plain(t: &[f64], y: &[f64], c: Parabola, band: f64) -> usize {
-    let n: u64 = (t.iter().zip(y))
-        .map(|(&t, &y)| u64::from((y - c.at(t)).abs() <= band))
+fn band_count_plain(t: &[f64], v: &[f64], band: &[f64], c: Parabola) -> usize {
+    let n: u64 = (t.iter().zip(v).zip(band))
+        .map(|((&t, &v), &b)| u64::from((v - c.at(t)).abs() <= b))
         .sum();
     n as usize
 }
@@ -144,9 +186,10 @@ struct Parabola {
 }
 
 impl Parabola {
-    /// Through three photons of distinct epochs, `t1` the middle one's (divided differences).
-    fn through(pass: &Pass, p: [usize; 3]) -> Option<Parabola> {
-        let (t, y) = (p.map(|i| pass.t[i]), p.map(|i| pass.y[i]));
+    /// Through three points `(t, y)` of distinct epochs, `t1` the middle one's (divided
+    /// differences).
+    fn through(p: [(f64, f64); 3]) -> Option<Parabola> {
+        let (t, y) = (p.map(|p| p.0), p.map(|p| p.1));
         let (a, b) = (t[0] - t[1], t[2] - t[1]);
         if a == 0.0 || b == 0.0 || a == b {
             return None;
@@ -194,9 +237,49 @@ mod tests {
             let each = (t.iter().zip(&y))
                 .filter(|&(&t, &y)| (y - c.at(t)).abs() <= band)
                 .count();
-            assert_eq!(band_count(&t, &y, c, band), each);
-            assert_eq!(band_count_plain(&t, &y, c, band), each);
+            let bands = vec![band; t.len()];
+            assert_eq!(band_count(&t, &y, &bands, c), each);
+            assert_eq!(band_count_plain(&t, &y, &bands, c), each);
         }
+    }
+
+    #[test]
+    fn an_orbits_squared_range_is_one_parabola_over_a_stretch_where_its_range_is_not() {
+        // 20 s of a circular orbit 3 000 km up, 80 degrees at its highest, one photon every
+        // half second: the squared-range parabola through the first, middle and last photons
+        // holds all 41 in the significance test's band (2 cm), the range parabola through the
+        // same three fewer than ten (it is metres off between them).
+        let (gm, earth): (f64, f64) = (3.986004418e14, 6.378137e6);
+        let a = earth + 3.0e6;
+        let (w, e) = ((gm / a.powi(3)).sqrt(), 80f64.to_radians());
+        let beta = (earth * e.cos() / a).acos() - e;
+        let range = |t: f64| {
+            let th = w * (t + 10.0);
+            let (x, y, z) = (
+                a * th.sin(),
+                a * th.cos() * beta.sin(),
+                a * th.cos() * beta.cos() - earth,
+            );
+            (x * x + y * y + z * z).sqrt()
+        };
+        let mut photons = Photons::default();
+        for k in 0..41 {
+            photons.push(0.5 * k as f64, range(0.5 * k as f64));
+        }
+        let pass = Pass::new(&photons).unwrap();
+        assert!(pass.orbital);
+        let band = band_half(&Config::default());
+        let all: Vec<usize> = (0..pass.len()).collect();
+        let count = |f: &Family| {
+            let c = Parabola::through([0, 20, 40].map(|i| (pass.t[i], f.v[i]))).unwrap();
+            band_count(&pass.t, &f.v, &f.band, c)
+        };
+        assert_eq!(count(&Family::squared(&pass, &all, band)), 41);
+        let ranges = Family {
+            v: pass.r.clone(),
+            band: vec![band; pass.len()],
+        };
+        assert!(count(&ranges) < 10, "{}", count(&ranges));
     }
 
     #[test]
