@@ -22,6 +22,8 @@ pub struct Chunked<'a> {
     /// Earliest and latest time per chunk.
     pub(crate) t_lo: Vec<i32>,
     pub(crate) t_hi: Vec<i32>,
+    /// The photons' range extent, largest less smallest (0 where the chunks are empty).
+    pub(crate) y_extent: u64,
 }
 
 /// Photons per chunk: a band search costs about the log of a chunk, and visits the chunk's
@@ -51,6 +53,7 @@ impl<'a> Chunked<'a> {
                 index: Vec::new(),
                 t_lo: Vec::new(),
                 t_hi: Vec::new(),
+                y_extent: 0,
             };
         }
         // Range above index in one key (the range's sign bit flipped, so that unsigned order
@@ -77,6 +80,8 @@ impl<'a> Chunked<'a> {
             index,
             t_lo: bounds(i32::min),
             t_hi: bounds(i32::max),
+            y_extent: (input.yq.iter().max().copied().unwrap_or(0) as i64
+                - input.yq.iter().min().copied().unwrap_or(0) as i64) as u64,
         }
     }
 }

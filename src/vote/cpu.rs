@@ -67,9 +67,35 @@ pub struct FastAnchor {
     tri: [Vec<u32>; 2],
     /// The bins each side's votes touched (each once), on the sparse path.
     touched: [Vec<i32>; 2],
+    /// Each long side's candidates (`candidates`): ranges of `Chunked`'s arrays, the photons of
+    /// a chunk's band, with whether the chunk lies wholly inside the side's partners.
+    spans: [Vec<(u32, u32, bool)>; 2],
+    /// Whether `candidates` counted this anchor's bands into `spans`.
+    counted: bool,
     exact: bool,
     /// Whether the processor has AVX2 (x86-64 only), detected once.
     avx2: bool,
+}
+
+/// The chunks that a long side's partners `lo..hi` of an anchor at time `ti` lie in: each
+/// one's first and end index in `Chunked`'s arrays, the half-width of its band (its partners
+/// lie at most `half` away) and whether it lies wholly inside `lo..hi`.
+fn chunk_bands<'c>(
+    bands: &'c [i32],
+    chunked: &'c Chunked,
+    lo: u32,
+    hi: u32,
+    ti: i32,
+    half: i32,
+) -> impl Iterator<Item = (usize, usize, i32, bool)> + 'c {
+    let (lo, hi) = (lo as usize, hi as usize);
+    (lo / CHUNK * CHUNK..hi).step_by(CHUNK).map(move |c| {
+        let (b, end) = (c / CHUNK, (c + CHUNK).min(chunked.y.len()));
+        let dt = (chunked.t_lo[b] - ti)
+            .abs()
+            .max((chunked.t_hi[b] - ti).abs());
+        (c, end, bands[dt.min(half) as usize], lo <= c && end <= hi)
+    })
 }
 
 /// `2^-20 - 1/2`: turns rounding to nearest into the floor (module doc of `FastAnchor`).
@@ -78,6 +104,11 @@ const BIAS: f64 = 1.0 / (1u64 << 20) as f64 - 0.5;
 /// `1.5 * 2^52`: a sum with it holds the nearest integer in its low mantissa bits, two's
 /// complement, for any magnitude below `2^31` (no saturating cast on the hot path).
 pub(crate) const ROUND: f64 = (3u64 << 51) as f64;
+
+/// How far under the sparse path's reach the partners, spread evenly over the range, must fall
+/// for an anchor's bands to be counted: nearer it the count mostly confirms the dense path, and
+/// its searches cost more than they save (a ratio of timings, as `SPARSE_COST` is).
+const EVEN_MARGIN: usize = 4;
 
 /// Bins the dense path covers in the time the sparse path spends on one partner, without and
 /// with AVX2 (whose dense scan takes eight bins at a time): a ratio of the two paths' timings,
@@ -114,6 +145,8 @@ impl FastAnchor {
             band: bands(p),
             tri: [vec![0; len], vec![0; len]],
             touched: [Vec::new(), Vec::new()],
+            spans: [Vec::new(), Vec::new()],
+            counted: false,
             exact: p.half as u64 * p.bin_width as u64 <= 1 << 16,
             avx2: avx2(),
         }
@@ -152,12 +185,13 @@ impl FastAnchor {
             anchor_histograms(p, chunked.input, a, &mut self.hist);
             return anchor_peak(p, &self.hist);
         }
-        let r = chunked.input.part[a];
-        let partners = (r[1] - r[0] + r[3] - r[2]) as usize;
+        // The partners that can land in a bin bound the bins the votes touch: in a long
+        // window most partners lie outside their chunk's band.
+        let candidates = self.candidates(p, chunked, a);
         let sparse = match scan {
             Scan::Dense => false,
             Scan::Sparse => true,
-            Scan::Auto => SPARSE_COST[self.avx2 as usize] * partners < p.n_bins as usize,
+            Scan::Auto => SPARSE_COST[self.avx2 as usize] * candidates < p.n_bins as usize,
         };
         if sparse {
             self.histogram::<true>(p, chunked, a);
@@ -173,8 +207,50 @@ impl FastAnchor {
         }
     }
 
+    /// Anchor `a`'s partners that can vote inside the bins, at most: a short side's all, a
+    /// long side's those in its chunks' bands (`chunks::bands`), whose ranges it then keeps in
+    /// `spans` for the vote. The bands are counted only where the partners, spread evenly over
+    /// the photons' range, would leave few in them: elsewhere the dense path is taken on the
+    /// partners' count, as its vote visits the bands anyway.
+    #[inline(always)]
+    fn candidates(&mut self, p: &VoteParams, chunked: &Chunked, a: usize) -> usize {
+        let input = chunked.input;
+        let i = input.anchor[a] as usize;
+        let (ti, yi) = (input.tq[i], input.yq[i]);
+        let r = input.part[a];
+        let half = p.half as i32;
+        let partners = (r[1] - r[0] + r[3] - r[2]) as usize;
+        let widest = 2 * self.band[p.half as usize] as u64 + 1;
+        let even = partners as u64 * widest / (chunked.y_extent + 1);
+        let fewest = p.n_bins as usize / SPARSE_COST[self.avx2 as usize];
+        self.counted = partners >= fewest && (even as usize) * EVEN_MARGIN < fewest;
+        if !self.counted {
+            return partners;
+        }
+        let mut n = 0;
+        for (side, lo, hi) in [(0, r[0], r[1]), (1, r[2], r[3])] {
+            let spans = &mut self.spans[side];
+            spans.clear();
+            if !long(lo, hi) {
+                n += (hi - lo) as usize;
+                continue;
+            }
+            for (c, end, band, whole) in chunk_bands(&self.band, chunked, lo, hi, ti, half) {
+                let ys = &chunked.y[c..end];
+                let from = ys.partition_point(|&y| y < yi - band);
+                let to = from + ys[from..].partition_point(|&y| y <= yi + band);
+                if from < to {
+                    spans.push(((c + from) as u32, (c + to) as u32, whole));
+                    n += to - from;
+                }
+            }
+        }
+        n
+    }
+
     /// Votes anchor `a`'s partners into the (clear) histogram and builds their triangles: next
-    /// to the bins touched, which it lists (`SPARSE`), or over every bin.
+    /// to the bins touched, which it lists (`SPARSE`), or over every bin. A long side votes
+    /// the bands `candidates` kept.
     #[inline(always)]
     fn histogram<const SPARSE: bool>(&mut self, p: &VoteParams, chunked: &Chunked, a: usize) {
         let input = chunked.input;
@@ -209,23 +285,25 @@ impl FastAnchor {
                     h[(k as u32).min(nb as u32) as usize] += 1;
                 }
             };
-            // A short range one by one; a long one by the bands of the chunks it touches,
-            // where in a chunk at an end of the range the photons outside it are passed over
-            // by index.
+            // A short range one by one; a long one by the bands of the chunks it touches
+            // (those `candidates` kept, or each chunk's up to its band's end), where in a
+            // chunk at an end of the range the photons outside it are passed over by index.
             if !long(lo, hi) {
                 for j in lo as usize..hi as usize {
                     vote(input.tq[j], input.yq[j]);
                 }
+            } else if self.counted {
+                for &(from, to, whole) in &self.spans[side] {
+                    let band = from as usize..to as usize;
+                    let rest = chunked.y[band.clone()].iter().zip(&chunked.t[band.clone()]);
+                    for ((&yj, &tj), &j) in rest.zip(&chunked.index[band]) {
+                        if whole || (lo..hi).contains(&j) {
+                            vote(tj, yj);
+                        }
+                    }
+                }
             } else {
-                let (lo, hi) = (lo as usize, hi as usize);
-                for c in (lo / CHUNK * CHUNK..hi).step_by(CHUNK) {
-                    let (b, end) = (c / CHUNK, (c + CHUNK).min(input.yq.len()));
-                    // The range's partners lie at most `half` away.
-                    let dt = (chunked.t_lo[b] - ti)
-                        .abs()
-                        .max((chunked.t_hi[b] - ti).abs());
-                    let band = self.band[dt.min(half) as usize];
-                    let whole = lo <= c && end <= hi;
+                for (c, end, band, whole) in chunk_bands(&self.band, chunked, lo, hi, ti, half) {
                     let ys = &chunked.y[c..end];
                     let from = ys.partition_point(|&y| y < yi - band);
                     let rest = ys[from..].iter().zip(&chunked.t[c + from..end]);
@@ -233,7 +311,7 @@ impl FastAnchor {
                         if yj > yi + band {
                             break;
                         }
-                        if whole || (lo..hi).contains(&(j as usize)) {
+                        if whole || (lo..hi).contains(&j) {
                             vote(tj, yj);
                         }
                     }
@@ -486,15 +564,25 @@ mod tests {
 
     #[test]
     fn a_track_at_the_steepest_velocity_in_the_bins_keeps_every_vote_in_whole_chunks() {
+        // As the photons lie, the bands are voted chunk by chunk; with one photon far off in
+        // range, the partners spread evenly would leave few in the bands, so they are counted
+        // first (`candidates`), and the count's edges must be the vote's.
         let (p, input) = crate::vote::chunks::steepest_track();
-        let chunked = Chunked::new(&input);
-        let mut fast = FastAnchor::new(&p);
-        let mut hist = vec![0; 2 * p.n_bins as usize];
-        for a in (0..3000).step_by(7) {
-            anchor_histograms(&p, &input, a, &mut hist);
-            let want = anchor_peak(&p, &hist);
-            for scan in [Scan::Dense, Scan::Sparse] {
-                assert_eq!(fast.vote_with(&p, &chunked, a, scan), want, "anchor {a}");
+        let mut far = input.clone();
+        far.tq.push(far.tq[far.tq.len() - 1] + 4);
+        far.yq.push(1 << 20);
+        let far = VoteInput::with_all_anchors(far.tq, far.yq, p.half, p.min_dt);
+        for (input, counted) in [(input, false), (far, true)] {
+            let chunked = Chunked::new(&input);
+            let mut fast = FastAnchor::new(&p);
+            let mut hist = vec![0; 2 * p.n_bins as usize];
+            for a in (0..3000).step_by(7) {
+                anchor_histograms(&p, &input, a, &mut hist);
+                let want = anchor_peak(&p, &hist);
+                for scan in [Scan::Dense, Scan::Sparse] {
+                    assert_eq!(fast.vote_with(&p, &chunked, a, scan), want, "anchor {a}");
+                    assert_eq!(fast.counted, counted, "anchor {a}");
+                }
             }
         }
     }
