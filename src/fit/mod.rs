@@ -11,6 +11,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+mod leverage;
 mod piecewise;
 
 pub use piecewise::{fit_piecewise, in_range_model, Begins, Piecewise, Segment, WRITTEN_DEGREE};
@@ -57,46 +58,6 @@ impl Poly {
         let u = self.u(t);
         // r0 + 2u / (1 + sqrt(1 + 2u / r0)) is sqrt(r0^2 + 2 r0 u) without the cancellation.
         self.r0 + 2.0 * u / (1.0 + self.stretch(u))
-    }
-
-    /// Variance of the fitted value at `t`, per unit noise variance.
-    pub fn leverage(&self, t: f64) -> f64 {
-        // dR/du = r0 / R carries the squared model's variance over to the range.
-        let slope = 1.0 / self.stretch(self.u(t));
-        let x = (t - self.t0) / self.scale;
-        let n = self.c.len();
-        // On the stack where it fits (every degree a pass's trend takes, `PASS_DEGREE`): this
-        // runs for every photon near a growing track, and for every return of a pass's trend.
-        let (mut stack, mut heap) = ([0.0; PASS_DEGREE + 1], Vec::new());
-        let phi: &mut [f64] = if n <= stack.len() {
-            &mut stack[..n]
-        } else {
-            heap.resize(n, 0.0);
-            &mut heap
-        };
-        for (i, p) in phi.iter_mut().enumerate() {
-            *p = x.powi(i as i32);
-        }
-        let mut v = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                v += phi[i] * self.cov[i * n + j] * phi[j];
-            }
-        }
-        v.max(0.0) * slope * slope
-    }
-
-    /// An upper bound on [`Poly::leverage`] at `t`, a few products: with `m = max(1, |x|)`
-    /// every `|x^i| <= m^i`, so the quadratic form is at most `cov_abs * m^(2 (n - 1))`. A
-    /// residual beyond what this bound could excuse need not have its leverage computed.
-    pub fn leverage_bound(&self, t: f64) -> f64 {
-        let slope = 1.0 / self.stretch(self.u(t));
-        let m = ((t - self.t0) / self.scale).abs().max(1.0);
-        let mut v = self.cov_abs;
-        for _ in 1..self.c.len() {
-            v *= m * m;
-        }
-        v * slope * slope
     }
 
     /// Coefficients of `R(t) = sum a_i (t - t0)^i` in SI units; the range model only (the
@@ -397,10 +358,11 @@ pub fn fit_bic(t: &[f64], r: &[f64], w: Option<&[f64]>, model: Model) -> Option<
 /// The sum of squared deleted residuals (PRESS): each point's residual about the fit made
 /// without it, `e / (1 - h)` with `h` its leverage.
 pub fn press(fit: &Fit, t: &[f64], r: &[f64], w: Option<&[f64]>) -> f64 {
+    let lev = fit.poly.leverages(t);
     (0..t.len())
         .map(|i| {
             let wi = w.map_or(1.0, |w| w[i]);
-            let h = (wi * fit.poly.leverage(t[i])).min(1.0 - 1e-9);
+            let h = (wi * lev[i]).min(1.0 - 1e-9);
             wi * ((r[i] - fit.poly.eval(t[i])) / (1.0 - h)).powi(2)
         })
         .sum()
