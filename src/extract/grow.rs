@@ -41,12 +41,23 @@ pub(crate) fn grow(
             ..pass.model(max)
         }
     };
-    let mut members = trimmed(pass, seed, model_of(seed), cfg.jitter);
+    // A fit of the members as they stand, under the model it was made in: the trim's last fit
+    // is the next step's where neither the members nor their model changed since.
+    let (mut members, mut cached) = trimmed_fit(pass, seed, model_of(seed), cfg.jitter);
+    let fit_of = |members: &[usize], cached: Option<(Model, Piecewise)>| {
+        let model = model_of(members);
+        match cached {
+            Some((m, fit)) if m == model => Some(fit),
+            _ => track_fit(pass, members, model),
+        }
+    };
+    let first = fit_of(&members, cached.take());
     // The growth's spread starts at the seed's own, as the signal-noise mixture fits it to the
     // seed's residuals (the noise a seed holds does not widen it), never below the configured
     // jitter: a band of the configured jitter about a track of five times it holds a fraction
     // of its photons, and the growth starves.
-    let mut sigma = track_fit(pass, &members, model_of(&members))
+    let mut sigma = first
+        .as_ref()
         .map(|fit| {
             let res: Vec<f64> = members
                 .iter()
@@ -56,13 +67,14 @@ pub(crate) fn grow(
             mixture(&res, None, pass.pulses_in(a, b), pass.rho, cfg.jitter, true).sigma
         })
         .map_or(cfg.jitter, |s| s.max(cfg.jitter));
+    cached = first.map(|fit| (model_of(&members), fit));
     let mut rate: f64 = 1.0;
     let mut free_steps = 0;
     let (t_first, t_last) = (pass.t[0], pass.t[pass.len() - 1]);
     for _ in 0..100 {
         let (a, b) = (pass.t[members[0]], pass.t[members[members.len() - 1]]);
         let free = free_steps > 0;
-        let fit = track_fit(pass, &members, model_of(&members))?;
+        let fit = fit_of(&members, cached.take())?;
         // Reach past the ends far enough to bridge the gaps between signal photons (six mean
         // gaps: one gap in 400 is longer), but never further than half the span supports.
         // A longer reach bridges more gaps but lets extrapolations pick up noise tracks.
@@ -152,7 +164,8 @@ pub(crate) fn grow(
         // A prediction far past the fitted span is wide, and the mixture takes every photon in
         // it as likely signal, though only those on one curve can be: without the gross
         // outliers that a fit through all of them shows, the track's own photons stay.
-        let next = trimmed(pass, &next, model_of(&next), sigma);
+        let (next, fit) = trimmed_fit(pass, &next, model_of(&next), sigma);
+        cached = fit;
         let grew = pass.t[next[0]] < a || pass.t[next[next.len() - 1]] > b;
         let settled = next == members;
         members = next;
@@ -193,6 +206,16 @@ pub(crate) fn grow(
 /// and the first fit, unweighted, would bend away from every signal photon (a few cores metres
 /// off can leave none of the track's photons in the growth's first band).
 pub(crate) fn trimmed(pass: &Pass, seed: &[usize], model: Model, sigma: f64) -> Vec<usize> {
+    trimmed_fit(pass, seed, model, sigma).0
+}
+
+/// [`trimmed`], with the fit of the photons it keeps under `model` where its last round made it.
+fn trimmed_fit(
+    pass: &Pass,
+    seed: &[usize],
+    model: Model,
+    sigma: f64,
+) -> (Vec<usize>, Option<(Model, Piecewise)>) {
     let mut kept = seed.to_vec();
     for _ in 0..TRIM_ROUNDS {
         let Some(fit) = track_fit(pass, &kept, model) else {
@@ -212,11 +235,11 @@ pub(crate) fn trimmed(pass: &Pass, seed: &[usize], model: Model, sigma: f64) -> 
             .map(|(&i, _)| i)
             .collect();
         if next == kept || next.len() < model.max + 2 {
-            break;
+            return (kept, Some((model, fit)));
         }
         kept = next;
     }
-    kept
+    (kept, None)
 }
 
 /// Refits of a seed's trim, at most: each takes the photons within the limit of the last. Most
@@ -283,5 +306,15 @@ mod tests {
         );
         assert_eq!(kept, on_track);
         assert_eq!(near(&track_fit(&pass, &kept, pass.model(2)).unwrap()), 40);
+        // The fit the trim hands on (the growth's next step takes it) is the kept photons' own.
+        let (again, fit) = trimmed_fit(&pass, &seed, pass.model(2), 0.01);
+        assert_eq!(again, kept);
+        let (model, fit) = fit.unwrap();
+        assert_eq!(model, pass.model(2));
+        let own = track_fit(&pass, &kept, model).unwrap();
+        assert_eq!(fit.segments.len(), own.segments.len());
+        for &t in &pass.t {
+            assert_eq!(fit.eval(t).to_bits(), own.eval(t).to_bits());
+        }
     }
 }
