@@ -225,9 +225,11 @@ fn trimmed_fit(
             .iter()
             .map(|&i| (pass.r[i] - fit.eval(pass.t[i])).abs())
             .collect();
+        // The median alone: the middle of the order, without ordering the rest.
         let mut sorted = res.clone();
-        sorted.sort_by(f64::total_cmp);
-        let limit = chauvenet(seed.len()) * (1.4826 * sorted[sorted.len() / 2]).max(sigma);
+        let middle = sorted.len() / 2;
+        let median = *sorted.select_nth_unstable_by(middle, f64::total_cmp).1;
+        let limit = chauvenet(seed.len()) * (1.4826 * median).max(sigma);
         let next: Vec<usize> = seed
             .iter()
             .zip(&res)
