@@ -1,18 +1,19 @@
 //! Where the grid would be too large (a gate of kilometres over minutes holds `1e10` cells at
 //! the jitter's resolution), a search over the photons themselves: triples of photons propose
-//! parabolas in the gate track's residual, each scored by the photons within two jitters of it
-//! over its stretch of the pass. Its cost grows with the photons and the triples drawn, not with
+//! parabolas in the gate track's residual (and, where the ranges are an orbit's, in the squared
+//! range), each scored by the photons within two jitters of it over its stretch of the pass. Its cost grows with the photons and the triples drawn, not with
 //! the gate's width over the jitter.
 //!
 //! A stretch must be short enough that the residual is a parabola there to the jitter, and long
 //! enough to hold a few signal photons; neither is known, so the stretches are the pass's halves,
 //! quarters, eighths and sixteenths, each overlapping the next by half. In each, up to
 //! `TRIPLES` triples are drawn, or each of a few photons' triples once (one photon from each
-//! third, so the parabola is well determined); the stretch's best parabola holding more than its triple gives a seed, the
-//! photons in its band, and the seeds are tried in the order of their counts' excess over
-//! chance. The growth and the significance test (`docs/algorithm.md`, 8.1) then judge each seed
-//! as any other: the test counts the distinct parabolas a band can follow at the gate's
-//! resolution, which is what the triples search over.
+//! third, so the parabola is well determined); the stretch's best parabola of each family
+//! holding more than its triple gives a seed, the photons in its band, and each family's seeds
+//! are tried in the order of their counts' excess over chance. The growth and the significance
+//! test (`docs/algorithm.md`, 8.1) then judge each seed as any other: the test counts the
+//! distinct parabolas a band can follow at the gate's resolution, which is what the triples
+//! search over (the second family doubles them, a factor of two the test leaves out).
 
 use rand::{Rng, SeedableRng};
 
