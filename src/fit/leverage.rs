@@ -23,38 +23,26 @@ impl Poly {
     /// `LANES` points at a time.
     fn leverages_into<const LANES: usize>(&self, ts: &[f64], out: &mut [f64]) {
         let n = self.c.len();
-        // On the stack where it fits (every degree a pass's trend takes, `PASS_DEGREE`): this
-        // runs for every photon near a growing track, and for every return of a pass's trend.
-        let width = n.max(PASS_DEGREE + 1);
-        let mut phi = vec![
-            0.0;
-            if n > PASS_DEGREE + 1 {
-                LANES * width
-            } else {
-                0
-            }
-        ];
+        // Each lane's basis, one row of `n` after another, on the stack where it fits (every
+        // degree a pass's trend takes, `PASS_DEGREE`): this runs for every photon near a
+        // growing track, and for every return of a pass's trend.
         let mut stack = [[0.0; PASS_DEGREE + 1]; LANES];
+        let mut heap = Vec::new();
+        let phi: &mut [f64] = if n <= PASS_DEGREE + 1 {
+            stack.as_flattened_mut()
+        } else {
+            heap.resize(LANES * n, 0.0);
+            &mut heap
+        };
         for (ts, out) in ts.chunks(LANES).zip(out.chunks_mut(LANES)) {
             let mut slope = [0.0; LANES];
             for (l, &t) in ts.iter().enumerate() {
                 // dR/du = r0 / R carries the squared model's variance over to the range.
                 slope[l] = 1.0 / self.stretch(self.u(t));
-                let row = if phi.is_empty() {
-                    &mut stack[l][..n]
-                } else {
-                    &mut phi[l * width..][..n]
-                };
-                powers((t - self.t0) / self.scale, row);
+                powers((t - self.t0) / self.scale, &mut phi[l * n..][..n]);
             }
-            let row = |l: usize| -> &[f64] {
-                if phi.is_empty() {
-                    &stack[l][..n]
-                } else {
-                    &phi[l * width..][..n]
-                }
-            };
-            let rows: [&[f64]; LANES] = std::array::from_fn(row);
+            // A lane past the last point keeps the basis before it; its sum is not written.
+            let rows: [&[f64]; LANES] = std::array::from_fn(|l| &phi[l * n..][..n]);
             let mut v = [0.0; LANES];
             for i in 0..n {
                 for j in 0..n {
