@@ -134,16 +134,10 @@ pub(crate) fn vote(
             copies.part.push(part[a].map(|v| v + offset));
         }
     }
-    let mut null = backend.vote(&params, &copies)?.score;
-    null.sort_unstable();
-    let allowed = (cfg.core_alpha * null.len() as f64).floor() as usize;
+    let allowed = (cfg.core_alpha * copies.anchor.len() as f64).floor() as usize;
     // Fewer samples than 1/alpha cannot resolve the tail: demand more than the null ever gave.
-    let threshold = if allowed == 0 {
-        null.last().copied().unwrap_or(0) + 1
-    } else {
-        null[null.len() - allowed] + 1
-    }
-    .max(1);
+    let tail = backend.largest(&params, &copies, allowed.max(1))?;
+    let threshold = (tail.last().copied().unwrap_or(0) + 1).max(1);
     params.floor = threshold;
     let input = VoteInput {
         tq,

@@ -29,6 +29,61 @@ impl VoteBackend for CpuVote {
         let (score, rank) = pairs.into_iter().unzip();
         Ok(VoteOutput { score, rank })
     }
+
+    /// The same tail with most anchors' peak search spared: a score under the `k`-th largest
+    /// found so far (by any thread) cannot be among the `k` largest, so it serves as the floor.
+    fn largest(
+        &self,
+        params: &VoteParams,
+        input: &VoteInput,
+        k: usize,
+    ) -> crate::error::Result<Vec<u32>> {
+        use rayon::prelude::*;
+        use std::cmp::Reverse;
+        use std::collections::BinaryHeap;
+        use std::sync::atomic::{AtomicU32, Ordering};
+        if k == 0 {
+            return Ok(Vec::new());
+        }
+        let chunked = Chunked::new(input);
+        let floor = AtomicU32::new(params.floor);
+        let tail = |mut heap: BinaryHeap<Reverse<u32>>, s: u32| {
+            if heap.len() < k {
+                heap.push(Reverse(s));
+            } else if heap.peek().is_some_and(|m| s > m.0) {
+                heap.pop();
+                heap.push(Reverse(s));
+            }
+            if heap.len() == k {
+                // Equal to the k-th is not above it: the floor is one more.
+                floor.fetch_max(heap.peek().map_or(0, |m| m.0 + 1), Ordering::Relaxed);
+            }
+            heap
+        };
+        let heap = (0..input.anchor.len())
+            .into_par_iter()
+            .fold(
+                || (FastAnchor::new(params), BinaryHeap::with_capacity(k + 1)),
+                |(mut fast, heap), a| {
+                    let p = VoteParams {
+                        floor: floor.load(Ordering::Relaxed),
+                        ..*params
+                    };
+                    let (s, _) = fast.vote(&p, &chunked, a);
+                    let heap = if s >= p.floor { tail(heap, s) } else { heap };
+                    (fast, heap)
+                },
+            )
+            .map(|(_, heap)| heap)
+            .reduce(BinaryHeap::new, |a, b| {
+                b.into_iter().fold(a, |h, s| tail(h, s.0))
+            });
+        let mut score: Vec<u32> = heap.into_iter().map(|s| s.0).collect();
+        score.sort_unstable_by(|a, b| b.cmp(a));
+        // Fewer than `k` kept: the floor never rose, so the rest lay under `params.floor`.
+        score.resize(k.min(input.anchor.len()), 0);
+        Ok(score)
+    }
 }
 
 /// One anchor's votes without integer division, over the range bands of `Chunked` where its
@@ -289,8 +344,9 @@ impl FastAnchor {
             // (those `candidates` kept, or each chunk's up to its band's end), where in a
             // chunk at an end of the range the photons outside it are passed over by index.
             if !long(lo, hi) {
-                for j in lo as usize..hi as usize {
-                    vote(input.tq[j], input.yq[j]);
+                let short = lo as usize..hi as usize;
+                for (&tj, &yj) in input.tq[short.clone()].iter().zip(&input.yq[short]) {
+                    vote(tj, yj);
                 }
             } else if self.counted {
                 for &(from, to, whole) in &self.spans[side] {
@@ -583,6 +639,65 @@ mod tests {
                     assert_eq!(fast.vote_with(&p, &chunked, a, scan), want, "anchor {a}");
                     assert_eq!(fast.counted, counted, "anchor {a}");
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn the_floored_tail_equals_the_largest_of_all_the_votes() {
+        // The trait's own `largest`: every anchor voted, then sorted.
+        struct Everything;
+        impl VoteBackend for Everything {
+            fn name(&self) -> String {
+                "everything".into()
+            }
+            fn vote(&self, p: &VoteParams, input: &VoteInput) -> crate::error::Result<VoteOutput> {
+                CpuVote.vote(p, input)
+            }
+        }
+        let mut x = 777u64;
+        let mut next = |m: u64| {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 33) % m
+        };
+        for round in 0..12 {
+            // Noise with a few tracks, so that many anchors tie on the same scores.
+            let n = 500 + next(4000) as usize;
+            let mut tq: Vec<i32> = (0..n).map(|_| next(40_000) as i32).collect();
+            tq.sort_unstable();
+            let yq: Vec<i32> = tq
+                .iter()
+                .map(|&t| match next(4) {
+                    0 => 3000 + t / 16,
+                    1 => 9000 - t / 32,
+                    _ => next(12_000) as i32,
+                })
+                .collect();
+            let p = VoteParams {
+                n_bins: 64 + 2 * next(200) as u32,
+                bin_width: 4,
+                half: 1024,
+                min_dt: 256,
+                max_curv: next(5) as u32,
+                n_anchors: 0,
+                floor: [0, 3][round % 2],
+                _pad: 0,
+            };
+            let input = VoteInput::with_all_anchors(tq, yq, p.half, p.min_dt);
+            for k in [0, 1, 2, n / 100, n / 7, n, n + 5] {
+                let (got, want) = (
+                    CpuVote.largest(&p, &input, k).unwrap(),
+                    Everything.largest(&p, &input, k).unwrap(),
+                );
+                let first = got.iter().zip(&want).position(|(a, b)| a != b);
+                assert!(
+                    got == want,
+                    "round {round}, k {k}, {p:?}: {} and {} scores, first differing at {first:?}",
+                    got.len(),
+                    want.len()
+                );
             }
         }
     }

@@ -186,6 +186,19 @@ pub fn vote_bin(p: &VoteParams, dy: i32, dt: i32) -> Option<usize> {
 pub trait VoteBackend: Sync {
     fn name(&self) -> String;
     fn vote(&self, params: &VoteParams, input: &VoteInput) -> crate::error::Result<VoteOutput>;
+    /// The `k` largest of the anchors' scores under `params`, largest first (all of them where
+    /// there are fewer anchors): the null model's tail, which is all it keeps of its votes.
+    fn largest(
+        &self,
+        params: &VoteParams,
+        input: &VoteInput,
+        k: usize,
+    ) -> crate::error::Result<Vec<u32>> {
+        let mut score = self.vote(params, input)?.score;
+        score.sort_unstable_by(|a, b| b.cmp(a));
+        score.truncate(k);
+        Ok(score)
+    }
     /// Device-side time of all votes so far (s), where the backend can measure it.
     fn device_seconds(&self) -> Option<f64> {
         None
