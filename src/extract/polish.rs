@@ -47,6 +47,7 @@ pub(crate) fn polish(pass: &Pass, found: &mut [(Vec<usize>, Track)], cfg: &Confi
 }
 
 /// One refit of a track's trajectory by [`polish`].
+#[derive(Debug, PartialEq)]
 struct Polished {
     fit: Piecewise,
     members: Vec<usize>,
@@ -66,6 +67,17 @@ const POLISH_ROUNDS: usize = 100;
 /// segments of at least `min_n` photons, until no fitted range moves by a hundredth of the
 /// spread; `None` where the first finds too few photons.
 fn polish_at(pass: &Pass, track: &Track, model: Model, min_n: usize) -> Option<Polished> {
+    polish_rounds::<true>(pass, track, model, min_n).0
+}
+
+/// [`polish_at`], with the rounds it ran; `SKIP_CYCLES` false runs every round of a cycle (the
+/// tests' reference).
+fn polish_rounds<const SKIP_CYCLES: bool>(
+    pass: &Pass,
+    track: &Track,
+    model: Model,
+    min_n: usize,
+) -> (Option<Polished>, usize) {
     // Over the whole pass the squared model may take every term an orbit's range needs, each
     // on strong evidence: one polynomial then follows a pass that pieces of a few terms chop up.
     let model = Model {
@@ -87,7 +99,12 @@ fn polish_at(pass: &Pass, track: &Track, model: Model, min_n: usize) -> Option<P
     };
     let (mut pool, mut picked_by) = (pick(&track.fit), track.fit.clone());
     let mut out: Option<Polished> = None;
-    for _ in 0..POLISH_ROUNDS {
+    // A round is a function of its fit and the fit its pool was picked by: a pair met before
+    // means the rounds cycle (photons at the band's edge going in and out by turns). Whole
+    // cycles are then skipped, so the result is the one all the rounds would give.
+    let mut seen: Vec<(Piecewise, Piecewise)> = Vec::new();
+    let (mut round, mut end) = (0, POLISH_ROUNDS);
+    while round < end {
         let fit = out.as_ref().map_or(&track.fit, |o| &o.fit);
         if pool
             .iter()
@@ -95,6 +112,19 @@ fn polish_at(pass: &Pass, track: &Track, model: Model, min_n: usize) -> Option<P
         {
             (pool, picked_by) = (pick(fit), fit.clone());
         }
+        if SKIP_CYCLES && end == POLISH_ROUNDS {
+            let state = (fit.clone(), picked_by.clone());
+            match seen.iter().position(|s| *s == state) {
+                Some(first) => {
+                    end = round + (POLISH_ROUNDS - round) % (round - first);
+                    if round == end {
+                        break;
+                    }
+                }
+                None => seen.push(state),
+            }
+        }
+        round += 1;
         let near: Vec<usize> = pool
             .iter()
             .copied()
@@ -129,7 +159,7 @@ fn polish_at(pass: &Pass, track: &Track, model: Model, min_n: usize) -> Option<P
             break;
         }
     }
-    out
+    (out, round)
 }
 
 /// The refit with the smallest BIC of the mixture, a higher degree only on strong evidence.
@@ -228,5 +258,22 @@ mod tests {
             .map(|&i| (polished.fit.eval(pass.t[i]) - truth.eval(pass.t[i])).abs())
             .fold(0.0, f64::max);
         assert!(off < 0.002, "{off} m off the signal photons' own fit");
+    }
+
+    #[test]
+    fn a_polish_whose_rounds_cycle_skips_whole_cycles_to_the_same_result() {
+        // The Table 1 scene's target, refitted by a line: photons at its band's edge go in
+        // and out by turns, and the rounds never settle.
+        let sim = simulate(&Scenario::preset("table1").unwrap());
+        let pass = Pass::new(&sim.photons).unwrap();
+        let signal = (0..pass.len()).filter(|&i| sim.truth[pass.idx[i] as usize] != 0);
+        let (a, b) = (pass.t[0], pass.t[pass.len() - 1]);
+        let track =
+            crate::extract::testing::track(curve(signal.map(|i| (pass.t[i], pass.r[i])), (a, b)));
+        let (skipped, ran) = polish_rounds::<true>(&pass, &track, pass.model(1), 10);
+        let (every, all) = polish_rounds::<false>(&pass, &track, pass.model(1), 10);
+        assert_eq!(all, POLISH_ROUNDS, "the rounds settled: no cycle to skip");
+        assert!(ran < POLISH_ROUNDS / 2, "{ran} rounds run");
+        assert_eq!(skipped.unwrap(), every.unwrap());
     }
 }

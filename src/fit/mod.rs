@@ -80,7 +80,7 @@ impl Poly {
 }
 
 /// A fit and its weighted residual sum of squares over `n` points (sum of weights `w_sum`).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Fit {
     pub poly: Poly,
     pub rss: f64,

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::{fit_bic, Fit, Model, Nested, Poly};
 
 /// One piece of a piecewise fit, valid on `[t_start, t_end]`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Segment {
     pub t_start: f64,
     pub t_end: f64,
@@ -38,7 +38,7 @@ pub enum Begins {
 pub const WRITTEN_DEGREE: usize = 20;
 
 /// Consecutive segments in time order.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Piecewise {
     pub segments: Vec<Segment>,
 }
