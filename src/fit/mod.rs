@@ -12,6 +12,7 @@
 use nalgebra::{DMatrix, DVector};
 
 mod leverage;
+pub mod orbit;
 mod piecewise;
 
 pub use piecewise::{fit_piecewise, in_range_model, Begins, Piecewise, Segment, WRITTEN_DEGREE};
