@@ -7,6 +7,7 @@
 //! step and default.
 
 mod adopt;
+mod bridge;
 mod cut;
 mod grow;
 mod judge;

@@ -6,6 +6,7 @@ use std::time::Instant;
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::extract::adopt::{adopt, adopt_search, contest};
+use crate::extract::bridge::bridge;
 use crate::extract::cut;
 use crate::extract::pass::Pass;
 use crate::extract::polish::{labels, polish};
@@ -31,6 +32,11 @@ fn conclude(
     cfg: &Config,
     timings: &mut Vec<(&'static str, f64)>,
 ) -> (Vec<u32>, Vec<Track>) {
+    if pass.orbital {
+        let clock = Instant::now();
+        bridge(pass, &mut found, cfg);
+        timings.push(("bridge", clock.elapsed().as_secs_f64()));
+    }
     let clock = Instant::now();
     polish(pass, &mut found, cfg);
     let labels = labels(pass, &found, n);

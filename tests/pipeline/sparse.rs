@@ -124,8 +124,10 @@ const LEO: Orbit = Orbit {
 /// Passes found with F1 >= 0.95 of three draws of 40 (`Orbit::drawn(1000 + k)`, `3000 + k`,
 /// `4000 + k`): each of the growth's mechanisms for this class (the seed's own spread, each
 /// step's trim, a degree that must predict: docs/algorithm.md 16.2) costs one of the first
-/// draw's when left out, and the triples' squared-range parabolas (10.10) one of the third's.
-const FOUND: [(u64, usize); 3] = [(1000, 35), (3000, 37), (4000, 40)];
+/// draw's when left out, the triples' squared-range parabolas (10.10) one of the third's, and
+/// the orbit that carries a track across a gap (9.6) one of the first's and one of the
+/// second's.
+const FOUND: [(u64, usize); 3] = [(1000, 36), (3000, 38), (4000, 40)];
 
 fn f1_of_orbit(o: &Orbit, seed: u64) -> (f64, usize) {
     let (photons, truth) = o.simulate(seed);
