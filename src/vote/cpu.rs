@@ -5,6 +5,7 @@
 use crate::vote::chunks::{bands, long, Chunked, CHUNK};
 use crate::vote::reference::{anchor_histograms, anchor_peak};
 use crate::vote::spec::{VoteBackend, VoteInput, VoteOutput, VoteParams};
+use crate::vote::tail::largest;
 
 /// The CPU backend: anchors in parallel on the CPU's threads, each through `FastAnchor`, which
 /// gives exactly `anchor_histograms` + `anchor_peak` (a test holds them equal) in a fraction of
@@ -30,59 +31,21 @@ impl VoteBackend for CpuVote {
         Ok(VoteOutput { score, rank })
     }
 
-    /// The same tail with most anchors' peak search spared: a score under the `k`-th largest
-    /// found so far (by any thread) cannot be among the `k` largest, so it serves as the floor.
+    /// The same tail with most anchors' peak search spared (`tail`).
     fn largest(
         &self,
         params: &VoteParams,
         input: &VoteInput,
         k: usize,
     ) -> crate::error::Result<Vec<u32>> {
-        use rayon::prelude::*;
-        use std::cmp::Reverse;
-        use std::collections::BinaryHeap;
-        use std::sync::atomic::{AtomicU32, Ordering};
-        if k == 0 {
-            return Ok(Vec::new());
-        }
         let chunked = Chunked::new(input);
-        let floor = AtomicU32::new(params.floor);
-        let tail = |mut heap: BinaryHeap<Reverse<u32>>, s: u32| {
-            if heap.len() < k {
-                heap.push(Reverse(s));
-            } else if heap.peek().is_some_and(|m| s > m.0) {
-                heap.pop();
-                heap.push(Reverse(s));
-            }
-            if heap.len() == k {
-                // Equal to the k-th is not above it: the floor is one more.
-                floor.fetch_max(heap.peek().map_or(0, |m| m.0 + 1), Ordering::Relaxed);
-            }
-            heap
-        };
-        let heap = (0..input.anchor.len())
-            .into_par_iter()
-            .fold(
-                || (FastAnchor::new(params), BinaryHeap::with_capacity(k + 1)),
-                |(mut fast, heap), a| {
-                    let p = VoteParams {
-                        floor: floor.load(Ordering::Relaxed),
-                        ..*params
-                    };
-                    let (s, _) = fast.vote(&p, &chunked, a);
-                    let heap = if s >= p.floor { tail(heap, s) } else { heap };
-                    (fast, heap)
-                },
-            )
-            .map(|(_, heap)| heap)
-            .reduce(BinaryHeap::new, |a, b| {
-                b.into_iter().fold(a, |h, s| tail(h, s.0))
-            });
-        let mut score: Vec<u32> = heap.into_iter().map(|s| s.0).collect();
-        score.sort_unstable_by(|a, b| b.cmp(a));
-        // Fewer than `k` kept: the floor never rose, so the rest lay under `params.floor`.
-        score.resize(k.min(input.anchor.len()), 0);
-        Ok(score)
+        Ok(largest(
+            input.anchor.len(),
+            params.floor,
+            k,
+            || FastAnchor::new(params),
+            |fast, floor, a| fast.vote(&VoteParams { floor, ..*params }, &chunked, a).0,
+        ))
     }
 }
 
