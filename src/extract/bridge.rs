@@ -140,7 +140,8 @@ fn orbit_of(pass: &Pass, members: &[usize], sigma: f64) -> Option<(Orbit, Vec<us
         if near.len() == kept.len() && orbit.sigma > 2.0 * sigma {
             // A few far photons pull the whole fit off, and the median with it: the worst
             // tenth goes, while most of the track's photons stay.
-            let worst = sorted[sorted.len() - 1 - sorted.len() / 10];
+            let k = sorted.len() - 1 - sorted.len() / 10;
+            let worst = *sorted.select_nth_unstable_by(k, f64::total_cmp).1;
             near.retain(|&i| (pass.r[i] - orbit.eval(pass.t[i])).abs() < worst);
             if 2 * near.len() < members.len().div_ceil(stride) {
                 return None;
