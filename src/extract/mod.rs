@@ -3,13 +3,15 @@
 //! window's quantised photons and votes (`window`) -> seeds (`seeds`) -> grown and fitted
 //! tracks (`grow`), judged against chance (`judge`), adopted (`adopt`), merged (`merge`),
 //! settled (`settle`) -> the whole-pass search for faint tracks (`track_before_detect`) ->
-//! polished fits and labels (`polish`); `search` drives them. `docs/algorithm.md` states every
-//! step and default.
+//! tracks carried across gaps by their orbit (`bridge`) -> polished fits and labels (`polish`);
+//! `search` drives them, and where a sparse pass is searched at two jitters `jitters` weighs
+//! the results. `docs/algorithm.md` states every step and default.
 
 mod adopt;
 mod bridge;
 mod cut;
 mod grow;
+mod jitters;
 mod judge;
 mod merge;
 pub(crate) mod pass;

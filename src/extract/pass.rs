@@ -8,6 +8,7 @@ use crate::photons::Photons;
 
 /// One pass in time order with everything derived from it; read-only once built. Every method
 /// (VBSPC here, the baselines in `oc` and `hough`) starts from it.
+#[derive(Clone)]
 pub(crate) struct Pass {
     /// Input index of each time-ordered photon.
     pub idx: Vec<u32>,

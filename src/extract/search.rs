@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 use crate::extract::adopt::{adopt, adopt_search, contest};
 use crate::extract::bridge::bridge;
 use crate::extract::cut;
+use crate::extract::jitters::{likelihood, WIDER};
 use crate::extract::pass::Pass;
 use crate::extract::polish::{labels, polish};
 use crate::extract::seeds::seeds;
@@ -16,7 +17,7 @@ use crate::extract::track::{claimed, Extraction, Track};
 use crate::extract::track_before_detect::curves::contenders;
 use crate::extract::track_before_detect::grid::MAX_CELLS;
 use crate::extract::track_before_detect::nulls::Nulls;
-use crate::extract::track_before_detect::search::{dense, search, Search};
+use crate::extract::track_before_detect::search::{dense, search, too_large, Search};
 use crate::extract::track_before_detect::triples::triple_seeds;
 use crate::extract::window::{vote, Window};
 use crate::fit::{fit_bic, Model, Piecewise};
@@ -159,13 +160,11 @@ fn as_published(
     (labels, tracks)
 }
 
-/// VBSPC over all photons of one pass. Where it finds nothing and the pass is mostly one
-/// track's photons, it searches again along that track (`Pass::along_track`): a sparse track
-/// can curve faster than a window's votes follow in the gate track's residual (about closest
-/// approach that residual can curve by hundreds of metres).
+/// VBSPC over all photons of one pass. Where the photon triples search it (a wide gate over
+/// minutes), at two jitters (`jitters`), the more likely result kept.
 pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Result<Extraction> {
     let clock = Instant::now();
-    let Some(mut pass) = prepare(photons, cfg)? else {
+    let Some(pass) = prepare(photons, cfg)? else {
         return Ok(Extraction {
             labels: vec![0; photons.len()],
             ..Default::default()
@@ -176,7 +175,69 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         return by_parts(photons, &pass, longest, cfg, backend);
     }
     let timings = vec![("prepare", clock.elapsed().as_secs_f64())];
-    let first = search_pass(&mut pass, photons.len(), cfg, backend, timings)?;
+    // A fixed window (a study of accuracy against T) asks for that window's search alone.
+    if cfg.window.is_some() || !too_large(&pass, cfg) {
+        return searched(pass, photons.len(), cfg, backend, timings);
+    }
+    let half = Config {
+        false_alarm: cfg.false_alarm / 2.0,
+        ..cfg.clone()
+    };
+    let wide = Config {
+        jitter: WIDER * cfg.jitter,
+        ..half.clone()
+    };
+    // The two searches are independent: one a thread.
+    let (at, wider) = rayon::join(
+        || searched(pass.clone(), photons.len(), &half, backend, timings),
+        || searched(pass.clone(), photons.len(), &wide, backend, Vec::new()),
+    );
+    let (at, wider) = (at?, wider?);
+    // The configured jitter is the station's word: the wider one must be as much more likely
+    // as a detection must be than chance.
+    let evidence = likelihood(&pass, &wider) - likelihood(&pass, &at);
+    let note = format!(
+        "the tracks are a search's at {WIDER} times the jitter ({:.4} m), which the photons make more likely than the configured jitter's",
+        wide.jitter
+    );
+    Ok(either(
+        at,
+        wider,
+        (evidence > -cfg.false_alarm.ln()).then_some(note),
+    ))
+}
+
+/// One of two searches of a pass, with both searches' work: the second where `note` says why.
+fn either(first: Extraction, second: Extraction, note: Option<String>) -> Extraction {
+    let pairs = first.pairs + second.pairs;
+    let timings = (first.timings.iter())
+        .chain(&second.timings)
+        .copied()
+        .collect();
+    let mut out = match note {
+        Some(note) => {
+            let mut out = second;
+            out.notes.insert(0, note);
+            out
+        }
+        None => first,
+    };
+    (out.pairs, out.timings) = (pairs, timings);
+    out
+}
+
+/// The search of one pass. Where it finds nothing and the pass is mostly one track's photons,
+/// it searches again along that track (`Pass::along_track`): a sparse track can curve faster
+/// than a window's votes follow in the gate track's residual (about closest approach that
+/// residual can curve by hundreds of metres).
+fn searched(
+    mut pass: Pass,
+    n: usize,
+    cfg: &Config,
+    backend: &dyn VoteBackend,
+    timings: Vec<(&'static str, f64)>,
+) -> Result<Extraction> {
+    let first = search_pass(&mut pass, n, cfg, backend, timings)?;
     if !first.tracks.is_empty() {
         return Ok(first);
     }
@@ -185,27 +246,11 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         return Ok(first);
     };
     let timings = vec![("along the track", clock.elapsed().as_secs_f64())];
-    let mut again = search_pass(&mut along, photons.len(), cfg, backend, timings)?;
-    // Both searches' work counts, whichever is kept.
-    let pairs = first.pairs + again.pairs;
-    let timings = first
-        .timings
-        .iter()
-        .chain(&again.timings)
-        .copied()
-        .collect();
-    let mut out = if again.tracks.is_empty() {
-        first
-    } else {
-        again.notes.insert(
-            0,
-            "nothing was found on the gate track's residual; searched again along the pass's own track"
-                .into(),
-        );
-        again
-    };
-    (out.pairs, out.timings) = (pairs, timings);
-    Ok(out)
+    let again = search_pass(&mut along, n, cfg, backend, timings)?;
+    let note =
+        "nothing was found on the gate track's residual; searched again along the pass's own track";
+    let found = !again.tracks.is_empty();
+    Ok(either(first, again, found.then(|| note.into())))
 }
 
 /// An input longer than a pass can be, searched part by part (`cut`): each part's

@@ -126,8 +126,9 @@ const LEO: Orbit = Orbit {
 /// step's trim, a degree that must predict: docs/algorithm.md 16.2) costs one of the first
 /// draw's when left out, the triples' squared-range parabolas (10.10) one of the third's, and
 /// the orbit that carries a track across a gap (9.6) one of the first's and one of the
+/// second's, and the search at a wider jitter (16.3) two of the first's and one of the
 /// second's.
-const FOUND: [(u64, usize); 3] = [(1000, 36), (3000, 38), (4000, 40)];
+const FOUND: [(u64, usize); 3] = [(1000, 38), (3000, 39), (4000, 40)];
 
 fn f1_of_orbit(o: &Orbit, seed: u64) -> (f64, usize) {
     let (photons, truth) = o.simulate(seed);
@@ -152,8 +153,8 @@ fn most_mlrs_like_passes_of_sixty_returns_over_six_minutes_are_found() {
     // The class of a 10 Hz station's real passes: about 60 returns over 6 minutes (1.7 % of the
     // pulses), noise three times as dense in time (0.5 photons a second) over a 1.2 km gate;
     // orbits from 800 to 6 000 km, a 40 s gap in every other pass. Too few signal photons a
-    // window for the votes: the photon triples find them (docs/algorithm.md 10.10). 17 of
-    // these 20 are found.
+    // window for the votes: the photon triples find them (docs/algorithm.md 10.10). All 20
+    // are found, 17 by the search at the configured jitter alone (16.3).
     let found = (0..20u64)
         .filter(|&seed| {
             let o = Orbit {
@@ -177,7 +178,7 @@ fn most_mlrs_like_passes_of_sixty_returns_over_six_minutes_are_found() {
             f1_of_orbit(&o, seed).0 >= 0.95
         })
         .count();
-    assert!(found >= 15, "{found} of 20 MLRS-like passes found");
+    assert!(found >= 19, "{found} of 20 MLRS-like passes found");
 }
 
 #[test]

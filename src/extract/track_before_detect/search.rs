@@ -45,6 +45,20 @@ pub(crate) enum Search {
     TooLarge { cells: usize, votes: f64 },
 }
 
+/// The grid's cells and the photons' votes into it.
+fn cost(pass: &Pass, g: &Grid) -> (usize, f64) {
+    let cells = BLOCKS.saturating_mul(g.n_s).saturating_mul(g.n_m);
+    // Each photon votes once per slope.
+    (cells, pass.len() as f64 * g.n_s as f64)
+}
+
+/// Whether the grid would be too large for the pass (`Search::TooLarge`): the photon triples
+/// search it in the grid's place.
+pub(crate) fn too_large(pass: &Pass, cfg: &Config) -> bool {
+    let (cells, votes) = cost(pass, &Grid::new(pass, cfg));
+    cells > MAX_CELLS || votes > cfg.max_pairs
+}
+
 /// The search on a pass of photons by itself, as `extract` first runs it after its windows:
 /// the strongest chain's seed, as input indices (empty where the chain found no curve), or
 /// `None` where the grid would be too large. For a look at where a faint track would lie, and
@@ -61,9 +75,7 @@ pub fn seed_of(photons: &Photons, cfg: &Config) -> Result<Option<Vec<usize>>> {
 /// targets already found), as a seed, and the best rigid curve.
 pub(crate) fn search(pass: &Pass, cfg: &Config, taken: &[bool]) -> Search {
     let g = Grid::new(pass, cfg);
-    let cells = BLOCKS.saturating_mul(g.n_s).saturating_mul(g.n_m);
-    // Each photon votes once per slope.
-    let votes = pass.len() as f64 * g.n_s as f64;
+    let (cells, votes) = cost(pass, &g);
     if cells > MAX_CELLS || votes > cfg.max_pairs {
         return Search::TooLarge { cells, votes };
     }
