@@ -37,7 +37,9 @@ pub struct RunArgs {
     /// significance test, polish and labels, instead of taking their photons as the paper does.
     #[arg(long)]
     refine: bool,
-    /// Detector single-shot precision (m): the vote tolerance.
+    /// Detector single-shot precision (m): the vote tolerance. A sparse pass over a wide gate
+    /// (searched by photon triples) is also searched at five times it, the more likely result
+    /// kept.
     #[arg(long, default_value_t = Config::default().jitter)]
     jitter: f64,
     /// Probability that a noise-only pass reports a target.
