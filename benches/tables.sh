@@ -4,7 +4,7 @@
 #
 # BIN (the argument, or the BIN variable) defaults to target/release/vbspc, built with
 # `cargo build --release` only if absent. All on the CPU backend; inputs are simulated with
-# `vbspc simulate` into a scratch folder removed on exit. About 3 to 4 minutes on two cores:
+# `vbspc simulate` into a scratch folder removed on exit. About a minute on two cores:
 #   - RUNS (default 3) extracts of each of six scenes with `--timings`, round-robin (a round
 #     runs every scene once, so the host's drift over minutes falls on all alike), medians;
 #   - `vbspc bench --backend cpu --runs BENCH_RUNS` (default 1): methods and scaling sweep;
