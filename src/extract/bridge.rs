@@ -180,17 +180,15 @@ mod tests {
     use crate::extract::testing::{curve, track};
     use crate::fit::orbit::circular;
     use crate::photons::Photons;
+    use rand::{Rng, SeedableRng};
 
     /// An 800 km pass at 5 Hz over 300 s: a noise photon every other pulse uniform over a
     /// 100 m gate, with 2 cm signal photons each second of the first 100 s and, with `later`,
     /// of the last 100 s. The pass and which of its photons (time order) are signal.
     fn gapped(later: bool) -> (Pass, Vec<bool>) {
         let range = circular(800e3, 0.7, 150.0);
-        let mut x = 5u64;
-        let mut uniform = || {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
-            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let mut uniform = || rng.gen::<f64>() - 0.5;
         let mut photons = Photons::default();
         let mut signal = Vec::new();
         for k in 0..1500 {

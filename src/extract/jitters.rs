@@ -59,17 +59,15 @@ mod tests {
     use super::*;
     use crate::extract::testing::{curve, track};
     use crate::photons::Photons;
+    use rand::{Rng, SeedableRng};
 
     #[test]
     fn the_photons_make_the_whole_track_more_likely_than_a_part_of_it_or_none() {
         // 60 signal photons with 5 cm of spread on a line over 300 pulses, among noise over
         // a 100 m gate: labelling all of them is more likely than a third of them (a band too
         // narrow for their spread), which is more likely than no track.
-        let mut x = 3u64;
-        let mut uniform = || {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
-            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let mut uniform = || rng.gen::<f64>() - 0.5;
         let line = |t: f64| 1e6 + 500.0 * t;
         let mut photons = Photons::default();
         let mut signal = Vec::new();

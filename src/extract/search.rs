@@ -196,14 +196,16 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
     // The configured jitter is the station's word: the wider one must be as much more likely
     // as a detection must be than chance.
     let evidence = likelihood(&pass, &wider) - likelihood(&pass, &at);
-    let note = format!(
-        "the tracks are a search's at {WIDER} times the jitter ({:.4} m), which the photons make more likely than the configured jitter's",
-        wide.jitter
-    );
+    let note = || {
+        format!(
+            "the tracks are a search's at {WIDER} times the jitter ({:.4} m), which the photons make more likely than the configured jitter's",
+            wide.jitter
+        )
+    };
     Ok(either(
         at,
         wider,
-        (evidence > -cfg.false_alarm.ln()).then_some(note),
+        (evidence > -cfg.false_alarm.ln()).then(note),
     ))
 }
 

@@ -200,14 +200,17 @@ pub(crate) fn circular(alt: f64, elev: f64, t_ca: f64) -> impl Fn(f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
 
     #[test]
     fn an_arc_of_an_orbit_carries_its_range_across_a_gap_of_minutes() {
         // Every 2 s over two minutes of an 800 km pass about closest approach and of a GNSS
-        // pass, with 2 cm of jitter (a fixed pseudo-random sequence): up to two minutes on,
-        // the range it carries is inside four of its own standard errors, which stay under
-        // a metre (a Monte Carlo of the low arc: their RMS is the error's), where the best
-        // polynomial of the low arc is metres off.
+        // pass, with 2 cm of jitter (a seeded draw): up to two minutes on, the range it
+        // carries is inside four of its own standard errors (a Monte Carlo of the low arc:
+        // their RMS is the error's), where the best polynomial of the low arc is metres off.
+        // Those errors two minutes on: under a metre on the low arc, about a metre on the
+        // GNSS arc, whose slow rate the two minutes pin less (over 200 draws, at most 0.81 m
+        // and 1.23 m).
         for (alt, low) in [(800e3, true), (20_000e3, false)] {
             carried(alt, low);
         }
@@ -215,11 +218,8 @@ mod tests {
 
     fn carried(alt: f64, low: bool) {
         let range = circular(alt, 0.7, 30.0);
-        let mut x = 9u64;
-        let mut jitter = || {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
-            ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.02 * 12f64.sqrt()
-        };
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(9);
+        let mut jitter = || (rng.gen::<f64>() - 0.5) * 0.02 * 12f64.sqrt();
         let t: Vec<f64> = (0..60).map(|k| 2.0 * k as f64).collect();
         let r: Vec<f64> = t.iter().map(|&ti| range(ti) + jitter()).collect();
         let orbit = Orbit::fit(&t, &r).unwrap();
@@ -227,7 +227,7 @@ mod tests {
         for later in [150.0, 200.0, 240.0] {
             let off = (orbit.eval(later) - range(later)).abs();
             assert!(
-                orbit.spread(later) < 1.0,
+                orbit.spread(later) < if low { 1.0 } else { 1.5 },
                 "{} m at {later} s",
                 orbit.spread(later)
             );
