@@ -1,13 +1,14 @@
 // The VoteKernel on the GPU: the same integer semantics as `src/vote/` (see its module doc), and
 // the work of the CPU's fast path (`src/vote/cpu.rs`). One workgroup per anchor at a time
 // (grid-stride over anchors), its two velocity histograms in workgroup memory. A side with few
-// partners is split evenly over the 64 invocations; one with many is voted by the range bands
+// partners is split evenly over the WG invocations; one with many is voted by the range bands
 // of the chunks it spans (`src/vote/chunks.rs`), a chunk an invocation. The triangle sums are
-// then built a tile of bins at a time into plain workgroup memory, and the candidates scored
-// one of two ways, chosen from the anchor's partner count:
-// - sparse, where few bins can hold votes: the votes list the bins they touch, and only the
-//   candidates next to those are scored (the rest score zero);
-// - dense: every candidate.
+// then built a tile of bins at a time into workgroup memory, and the candidates scored one of
+// two ways, chosen from the anchor's partner count:
+// - sparse, where few bins can hold votes: the votes list the bins they touch, only the sums
+//   next to those are built (the tile is zero elsewhere), and only the candidates next to them
+//   are scored (the rest score zero);
+// - dense: every sum and every candidate.
 // Either way an anchor whose two sides' largest triangle sums cannot reach the floor is skipped,
 // and the best (score, rank) is reduced by two workgroup atomics with the CPU's tie rule.
 
@@ -28,7 +29,8 @@ struct Params {
     _pad3: u32,
 }
 
-const WG: u32 = 64u;
+// Invocations a workgroup: the host's `lanes` (`src/vote/gpu.rs`), 64 on a GPU.
+override WG: u32 = 64u;
 // Photons per chunk and the partners from which a side is voted by bands: `src/vote/chunks.rs`'s,
 // which a test holds equal.
 const CHUNK: u32 = 32u;
@@ -59,10 +61,10 @@ override TOUCHED: u32 = 256u;
 var<workgroup> touched: array<u32, TOUCHED>;
 var<workgroup> n_touched: atomic<u32>;
 // A tile of triangle sums, two rows (before, after) of `TILE_ROW`: `TILE` bins and `MAX_CURV`
-// on either side.
+// on either side. Atomic, as the sparse path's votes add into it; zero between anchors.
 override TILE: u32 = 512u;
 override TILE_ROW: u32 = 528u;
-var<workgroup> tile: array<u32, 2u * TILE_ROW>;
+var<workgroup> tile: array<atomic<u32>, 2u * TILE_ROW>;
 // Each side's largest triangle sum: an upper bound on the anchor's score.
 var<workgroup> side_max: array<atomic<u32>, 2>;
 // The best score, then the smallest rank among the candidates that reach it.
@@ -71,7 +73,7 @@ var<workgroup> best_rank: atomic<u32>;
 
 // An anchor takes the sparse path where SPARSE times its partners are fewer than its bins:
 // `src/vote/gpu.rs`'s, which says why and sizes `touched` by it (a test holds them equal).
-const SPARSE: u32 = 8u;
+const SPARSE: u32 = 2u;
 
 // Floor division for b > 0 (WGSL's `/` truncates towards zero), with one division.
 fn floor_div(a: i32, b: i32) -> i32 {
@@ -184,17 +186,35 @@ fn better(s: u32, r: u32, bs: u32, br: u32) -> bool {
 }
 
 // The peak of the anchor's votes: this invocation's best (score, rank) among its candidates.
-// The triangle sums are built a tile of bins at a time into plain workgroup memory, which the
-// scan reads: two plain loads a candidate, not six atomic ones.
-// The sparse path scores only the candidates next to a touched bin (bin k reads tri(0, k - c)
-// and tri(1, k + c), so a touched bin m of side 0 is read by k = m + c, one of side 1 by
-// k = m - c), the dense path every candidate; in any order, ties to the smaller rank.
+// The triangle sums are built a tile of bins at a time into workgroup memory, which the scan
+// reads: two loads a candidate, not six. Dense, the whole tile is written from the histogram,
+// one load a bin, and zeroed after. Sparse, the tile is zero but for the sums next to a touched
+// bin, which its votes add in (h to tri(m - 1) and tri(m + 1), 2h to tri(m)) and take out after:
+// an anchor costs its touched bins, not its bins. Each side's largest sum, an upper bound on
+// either side's share of a score, is found first: one tile finds it while it is built.
 fn peak(sparse: bool, n_touched: u32, lid: u32) -> vec2<u32> {
     let nb = params.n_bins;
     let mc = params.max_curv;
     let tiles = (nb + TILE - 1u) / TILE;
-    // Each side's largest triangle sum: one tile finds it while it is built.
-    if (tiles > 1u) {
+    let near = 3u * n_touched;
+    if (sparse) {
+        // The touched bin's neighbours' sums from the five bins about it.
+        var top = vec2<u32>(0u, 0u);
+        for (var e = lid; e < n_touched; e += WG) {
+            let tb = touched[e];
+            let side = tb >> 16u;
+            let b = i32(tb & 0xffffu);
+            let h0 = at(side, b - 2);
+            let h1 = at(side, b - 1);
+            let h2 = at(side, b);
+            let h3 = at(side, b + 1);
+            let h4 = at(side, b + 2);
+            let sums = max(h0 + 2u * h1 + h2, max(h1 + 2u * h2 + h3, h2 + 2u * h3 + h4));
+            top[side] = max(top[side], sums);
+        }
+        atomicMax(&side_max[0], top.x);
+        atomicMax(&side_max[1], top.y);
+    } else if (tiles > 1u) {
         for (var side = 0u; side < 2u; side++) {
             var top = 0u;
             for (var m = lid; m < nb + 2u; m += WG) {
@@ -203,38 +223,74 @@ fn peak(sparse: bool, n_touched: u32, lid: u32) -> vec2<u32> {
             atomicMax(&side_max[side], top);
         }
     }
-    let near = 3u * n_touched;
     var best = vec2<u32>(0u, 0u);
     for (var t = 0u; t < tiles; t++) {
         // Row `side` holds tri(side, m) for m in k0 - mc .. k0 + TILE + mc.
         let k0 = t * TILE;
         let width = min(TILE, nb - k0);
-        for (var side = 0u; side < 2u; side++) {
-            var top = 0u;
-            for (var i = lid; i < width + 2u * mc; i += WG) {
-                let v = tri(side, i32(k0 + i) - i32(mc));
-                tile[side * TILE_ROW + i] = v;
-                top = max(top, v);
+        let len = width + 2u * mc;
+        let first = i32(k0) - i32(mc);
+        if (sparse) {
+            for (var e = lid; e < n_touched; e += WG) {
+                let tb = touched[e];
+                let side = tb >> 16u;
+                let b = i32(tb & 0xffffu);
+                let h = at(side, b);
+                for (var d = -1; d <= 1; d++) {
+                    let i = b + d - first;
+                    if (i >= 0 && i < i32(len)) {
+                        atomicAdd(&tile[side * TILE_ROW + u32(i)], select(h, 2u * h, d == 0));
+                    }
+                }
             }
-            if (tiles == 1u) {
-                atomicMax(&side_max[side], top);
+        } else {
+            // Each invocation a run of the row, sliding along it: one load a bin, not three.
+            let run = (len + WG - 1u) / WG;
+            let i0 = min(lid * run, len);
+            let i1 = min(i0 + run, len);
+            for (var side = 0u; side < 2u; side++) {
+                var top = 0u;
+                var before = at(side, first + i32(i0) - 1);
+                var here = at(side, first + i32(i0));
+                for (var i = i0; i < i1; i++) {
+                    let after = at(side, first + i32(i) + 1);
+                    let v = before + 2u * here + after;
+                    atomicStore(&tile[side * TILE_ROW + i], v);
+                    top = max(top, v);
+                    before = here;
+                    here = after;
+                }
+                if (tiles == 1u) {
+                    atomicMax(&side_max[side], top);
+                }
             }
         }
         workgroupBarrier();
         let bound = atomicLoad(&side_max[0]) + atomicLoad(&side_max[1]);
-        // Loops over offsets and bins, not one index decoded by division.
-        let n = select(0u, select(width, near, sparse), bound >= params.floor);
-        for (var o = 0u; o <= 2u * mc; o++) {
-            let c = offset(o);
-            for (var e = lid; e < n; e += WG) {
-                var k = i32(e);
-                if (sparse) {
-                    let tb = touched[e / 3u];
-                    let m = i32((tb & 0xffffu) + e % 3u) - 1;
-                    k = select(m + c, m - c, (tb >> 16u) == 1u) - i32(k0);
-                }
+        // Each entry fixes one bin of one side, read once: every offset pairs it with the
+        // other side's bin 2c away (bin k reads tri(0, k - c) and tri(1, k + c)). Dense: every
+        // bin of side 0. Sparse: the bins next to a touched one of either side (the rest score
+        // zero).
+        let n = select(0u, select(len, near, sparse), bound >= params.floor);
+        for (var e = lid; e < n; e += WG) {
+            // The fixed side and the bin's index in its row.
+            var f = 0u;
+            var i = i32(e);
+            if (sparse) {
+                let tb = touched[e / 3u];
+                f = tb >> 16u;
+                i = i32((tb & 0xffffu) + e % 3u) - 1 - first;
+            }
+            if (i < 0 || i >= i32(len)) {
+                continue;
+            }
+            let fixed = atomicLoad(&tile[f * TILE_ROW + u32(i)]);
+            let sign = select(1, -1, f == 1u);
+            for (var o = 0u; o <= 2u * mc; o++) {
+                let c = offset(o) * sign;
+                let k = i - i32(mc) + c;
                 if (k >= 0 && k < i32(width)) {
-                    let s = tile[u32(k - c) + mc] + tile[TILE_ROW + u32(k + c) + mc];
+                    let s = fixed + atomicLoad(&tile[(1u - f) * TILE_ROW + u32(i + 2 * c)]);
                     let rank = o * nb + k0 + u32(k);
                     if (better(s, rank, best.x, best.y)) {
                         best = vec2<u32>(s, rank);
@@ -242,13 +298,31 @@ fn peak(sparse: bool, n_touched: u32, lid: u32) -> vec2<u32> {
                 }
             }
         }
-        // Every invocation's reads of this tile before the next is built.
+        // Every invocation's reads of this tile before it is zeroed.
+        workgroupBarrier();
+        if (sparse) {
+            for (var e = lid; e < n_touched; e += WG) {
+                let tb = touched[e];
+                let side = tb >> 16u;
+                for (var d = -1; d <= 1; d++) {
+                    let i = i32(tb & 0xffffu) + d - first;
+                    if (i >= 0 && i < i32(len)) {
+                        atomicStore(&tile[side * TILE_ROW + u32(i)], 0u);
+                    }
+                }
+            }
+        } else {
+            for (var i = lid; i < 2u * TILE_ROW; i += WG) {
+                atomicStore(&tile[i], 0u);
+            }
+        }
+        // The tile zero before the next is written.
         workgroupBarrier();
     }
     return best;
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WG)
 fn vote(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid3: vec3<u32>) {
     let lid = lid3.x;
     let nb = params.n_bins;
@@ -284,7 +358,7 @@ fn vote(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     }
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WG)
 fn histograms(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>, @builtin(local_invocation_id) lid3: vec3<u32>) {
     let lid = lid3.x;
     let nb = params.n_bins;

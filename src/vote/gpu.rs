@@ -12,6 +12,7 @@ use crate::error::{Error, Result};
 use crate::gpu::Gpu;
 use crate::vote::chunks::{bands, Chunked, CHUNK};
 use crate::vote::spec::{VoteBackend, VoteInput, VoteOutput, VoteParams, MAX_BINS, MAX_CURV};
+use crate::vote::tail::sampled;
 
 /// A dispatch's uniform: the parameters and the photons it holds.
 #[repr(C)]
@@ -39,21 +40,34 @@ const CAPACITIES: [u32; 3] = [256, 1024, MAX_BINS];
 const TILE: u32 = 512;
 
 /// An anchor takes the shader's sparse path where `SPARSE` times its partners are fewer than
-/// its bins: its scan, three candidates a touched bin at each offset, then visits under 3/8 of
-/// the dense scan's candidates (one a bin).
-const SPARSE: u32 = 8;
+/// its bins. A sparse anchor costs its touched bins (each adds its votes into the tile's sums,
+/// takes them out after and has its three neighbours scored at every offset, several loads a
+/// bin), a dense one its bins (each built from the histogram, scored and zeroed); on lavapipe
+/// the two cost the same near half as many partners as bins (the Table 1 scene's windows voted
+/// at 1, 2, 4 and 8: 2 and 1 the fastest and alike, `docs/performance.md`).
+const SPARSE: u32 = 2;
 
-/// The shader's `override` constants for a pipeline of `cap` bins a side: the counts of both
-/// sides; the sparse path's touched bins, at most one a partner, so fewer than
-/// `cap / SPARSE`; a tile of triangle sums, two rows of up to `TILE` bins and `MAX_CURV` on
-/// either side.
-fn constants(cap: u32) -> [(&'static str, f64); 4] {
+/// Invocations a workgroup on a GPU: two NVIDIA warps, one AMD wavefront.
+pub const GPU_LANES: u32 = 64;
+
+/// Invocations a workgroup on an adapter that renders in software (lavapipe): one vector of the
+/// processor's widest (AVX2's eight 32-bit lanes). Such an adapter runs a workgroup's vectors
+/// one after another on one thread, switching between them at every barrier, and an anchor
+/// passes several barriers: more vectors a workgroup only adds switches.
+pub const SOFTWARE_LANES: u32 = 8;
+
+/// The shader's `override` constants for a pipeline of `cap` bins a side and `lanes`
+/// invocations a workgroup: the counts of both sides; the sparse path's touched bins, at most
+/// one a partner, so fewer than `cap / SPARSE`; a tile of triangle sums, two rows of up to
+/// `TILE` bins and `MAX_CURV` on either side.
+fn constants(cap: u32, lanes: u32) -> [(&'static str, f64); 5] {
     let tile = cap.min(TILE);
     [
         ("HIST", (2 * cap) as f64),
         ("TOUCHED", (cap / SPARSE) as f64),
         ("TILE", tile as f64),
         ("TILE_ROW", (tile + 2 * MAX_CURV) as f64),
+        ("WG", lanes as f64),
     ]
 }
 
@@ -77,7 +91,19 @@ impl GpuVote {
         GpuVote::on(Gpu::new(name)?)
     }
 
+    /// The kernel on `gpu`, as wide a workgroup as suits the adapter.
     pub fn on(gpu: Gpu) -> Result<GpuVote> {
+        let lanes = if gpu.info.device_type == wgpu::DeviceType::Cpu {
+            SOFTWARE_LANES
+        } else {
+            GPU_LANES
+        };
+        GpuVote::with_lanes(gpu, lanes)
+    }
+
+    /// The kernel on `gpu` with `lanes` invocations a workgroup (any width gives the same
+    /// votes, which the tests hold on both).
+    pub fn with_lanes(gpu: Gpu, lanes: u32) -> Result<GpuVote> {
         let need = workgroup_bytes(MAX_BINS);
         if gpu.max_workgroup_memory < need {
             return Err(Error::new(format!(
@@ -87,7 +113,7 @@ impl GpuVote {
         }
         let pipelines = (CAPACITIES.iter())
             .map(|&cap| {
-                let constants = constants(cap);
+                let constants = constants(cap, lanes);
                 Ok((
                     gpu.pipeline("vote.wgsl", VOTE_WGSL, "vote", &constants)?,
                     gpu.pipeline("vote.wgsl", VOTE_WGSL, "histograms", &constants)?,
@@ -107,17 +133,19 @@ impl GpuVote {
         &self.gpu
     }
 
-    /// Runs `pipeline` over the anchors in dispatches whose photons and results fit one
-    /// binding; `per_anchor` is the number of u32 results per anchor.
+    /// Runs `pipeline` over the anchors `which` (positions in `chunked.input.anchor`, in
+    /// ascending order) in dispatches whose photons and results fit one binding; `per_anchor`
+    /// is the number of u32 results per anchor.
     fn run(
         &self,
         pipeline: &wgpu::ComputePipeline,
         params: &VoteParams,
-        input: &VoteInput,
+        chunked: &Chunked,
+        which: &[u32],
         per_anchor: usize,
     ) -> Result<Vec<u32>> {
-        let n = input.anchor.len();
-        let chunked = Chunked::new(input);
+        let input = chunked.input;
+        let n = which.len();
         let bands = bands(params);
         let mut out = Vec::with_capacity(n * per_anchor);
         let mut pending = VecDeque::new();
@@ -130,7 +158,8 @@ impl GpuVote {
             // results, still fit one binding.
             let (mut lo, mut hi, mut a1) = (usize::MAX, 0, a0);
             while a1 < n {
-                let (r, i) = (input.part[a1], input.anchor[a1] as usize);
+                let w = which[a1] as usize;
+                let (r, i) = (input.part[w], input.anchor[w] as usize);
                 let (l, h) = (
                     lo.min(r[0] as usize).min(i),
                     hi.max(r[3] as usize).max(i + 1),
@@ -148,8 +177,9 @@ impl GpuVote {
                 (hi.div_ceil(CHUNK) * CHUNK).min(input.tq.len()),
             );
             let shift = |v: u32| v - lo as u32;
-            let anchor: Vec<u32> = input.anchor[a0..a1].iter().map(|&v| shift(v)).collect();
-            let part: Vec<[u32; 4]> = input.part[a0..a1].iter().map(|p| p.map(shift)).collect();
+            let chosen = which[a0..a1].iter().map(|&w| w as usize);
+            let anchor: Vec<u32> = chosen.clone().map(|w| shift(input.anchor[w])).collect();
+            let part: Vec<[u32; 4]> = chosen.map(|w| input.part[w].map(shift)).collect();
             // Empty where no anchor votes by bands (`Chunked`): the shader reads none then.
             let local: Vec<[i32; 4]> = (lo..hi.min(chunked.index.len()))
                 .map(|j| {
@@ -201,7 +231,19 @@ impl GpuVote {
     /// accumulation equal to `vote::anchor_histograms` in tests.
     pub fn histograms(&self, params: &VoteParams, input: &VoteInput) -> Result<Vec<u32>> {
         let pipeline = &self.sized(params.n_bins).1;
-        self.run(pipeline, params, input, 2 * params.n_bins as usize)
+        let all: Vec<u32> = (0..input.anchor.len() as u32).collect();
+        self.run(
+            pipeline,
+            params,
+            &Chunked::new(input),
+            &all,
+            2 * params.n_bins as usize,
+        )
+    }
+
+    /// The (score, rank) pairs of the anchors `which`, flat.
+    fn scores(&self, params: &VoteParams, chunked: &Chunked, which: &[u32]) -> Result<Vec<u32>> {
+        self.run(&self.sized(params.n_bins).0, params, chunked, which, 2)
     }
 }
 
@@ -211,9 +253,21 @@ impl VoteBackend for GpuVote {
     }
 
     fn vote(&self, params: &VoteParams, input: &VoteInput) -> Result<VoteOutput> {
-        let flat = self.run(&self.sized(params.n_bins).0, params, input, 2)?;
+        let all: Vec<u32> = (0..input.anchor.len() as u32).collect();
+        let flat = self.scores(params, &Chunked::new(input), &all)?;
         let (score, rank) = flat.chunks_exact(2).map(|c| (c[0], c[1])).unzip();
         Ok(VoteOutput { score, rank })
+    }
+
+    /// The CPU's tail, from a sample's floor (`tail::sampled`): a dispatch cannot raise its
+    /// floor as it goes, as the CPU's threads do.
+    fn largest(&self, params: &VoteParams, input: &VoteInput, k: usize) -> Result<Vec<u32>> {
+        let chunked = Chunked::new(input);
+        sampled(input.anchor.len(), params.floor, k, |which, floor| {
+            let p = VoteParams { floor, ..*params };
+            let flat = self.scores(&p, &chunked, which)?;
+            Ok(flat.chunks_exact(2).map(|c| c[0]).collect())
+        })
     }
 
     fn device_seconds(&self) -> Option<f64> {
@@ -246,8 +300,8 @@ mod tests {
 
     #[test]
     fn the_largest_pipeline_fits_the_workgroup_memory_of_lavapipe() {
-        // 21 652 bytes at MAX_BINS, under lavapipe's 32 KiB (and every desktop GPU's).
-        assert_eq!(workgroup_bytes(MAX_BINS), 21_652);
+        // 24 724 bytes at MAX_BINS, under lavapipe's 32 KiB (and every desktop GPU's).
+        assert_eq!(workgroup_bytes(MAX_BINS), 24_724);
         assert!(CAPACITIES.iter().all(|&c| workgroup_bytes(c) <= 32 * 1024));
     }
 }

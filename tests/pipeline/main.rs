@@ -15,7 +15,7 @@ use vbspc::score::classify;
 use vbspc::sim::scenario::{GateMode, Scenario};
 use vbspc::sim::simulate;
 use vbspc::vote::cpu::CpuVote;
-use vbspc::vote::gpu::GpuVote;
+use vbspc::vote::gpu::{GpuVote, GPU_LANES, SOFTWARE_LANES};
 use vbspc::vote::reference::anchor_histograms;
 use vbspc::vote::spec::{VoteBackend, VoteInput, VoteParams, MAX_BINS, MAX_CURV};
 

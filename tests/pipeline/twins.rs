@@ -5,30 +5,48 @@ use super::*;
 #[test]
 #[ignore = "needs a GPU adapter; scripts/test includes it where a Vulkan driver is"]
 fn gpu_votes_equal_cpu_votes_bit_for_bit() {
-    let gpu = gpu();
-    // Dense inputs, and sparse ones whose anchors have too few partners to fill the bins (the
-    // kernel's sparse path).
-    for (seed, n) in (0..6)
-        .map(|s| (s, 600 + 300 * s as usize))
-        .chain([(6, 150), (7, 300)])
-    {
-        let (p, input) = random_input(seed, n);
-        // No floor, and one that hides at least half the anchors' scores.
-        let mut scores = CpuVote
-            .vote(&VoteParams { floor: 0, ..p }, &input)
-            .unwrap()
-            .score;
-        scores.sort_unstable();
-        for floor in [0, scores[scores.len() / 2] + 1] {
-            let p = VoteParams { floor, ..p };
-            same_votes(&gpu, &p, &input, &format!("seed {seed}, floor {floor}"));
+    // At the workgroup width of a GPU and of a software adapter, whichever the adapter is.
+    for gpu in widths() {
+        // Dense inputs, and sparse ones whose anchors have too few partners to fill the bins
+        // (the kernel's sparse path).
+        for (seed, n) in (0..6)
+            .map(|s| (s, 600 + 300 * s as usize))
+            .chain([(6, 150), (7, 300)])
+        {
+            let (p, input) = random_input(seed, n);
+            // No floor, and one that hides at least half the anchors' scores.
+            let mut scores = CpuVote
+                .vote(&VoteParams { floor: 0, ..p }, &input)
+                .unwrap()
+                .score;
+            scores.sort_unstable();
+            for floor in [0, scores[scores.len() / 2] + 1] {
+                let p = VoteParams { floor, ..p };
+                same_votes(&gpu, &p, &input, &format!("seed {seed}, floor {floor}"));
+            }
+            same_histograms(&gpu, &p, &input, &format!("seed {seed}"));
+            // The null model's tail, from the GPU's sample and the CPU's running floor.
+            for k in [1, n / 100, n / 5, n] {
+                assert_eq!(
+                    gpu.largest(&p, &input, k).unwrap(),
+                    CpuVote.largest(&p, &input, k).unwrap(),
+                    "largest differ, seed {seed}, k {k}"
+                );
+            }
         }
-        same_histograms(&gpu, &p, &input, &format!("seed {seed}"));
+        // The track whose votes lie on the edges of the bins and of the chunks' bands.
+        let (p, input) = vbspc::vote::chunks::steepest_track();
+        same_votes(&gpu, &p, &input, "the steepest track");
+        same_histograms(&gpu, &p, &input, "the steepest track");
     }
-    // The track whose votes lie on the edges of the bins and of the chunks' bands.
-    let (p, input) = vbspc::vote::chunks::steepest_track();
-    same_votes(&gpu, &p, &input, "the steepest track");
-    same_histograms(&gpu, &p, &input, "the steepest track");
+}
+
+/// The vote kernel at a GPU's workgroup width and at a software adapter's.
+fn widths() -> Vec<GpuVote> {
+    let device = gpu().gpu().clone();
+    [GPU_LANES, SOFTWARE_LANES]
+        .map(|lanes| GpuVote::with_lanes(device.clone(), lanes).unwrap())
+        .into()
 }
 
 /// The GPU's votes equal the CPU backend's.
@@ -60,13 +78,14 @@ fn same_histograms(gpu: &GpuVote, p: &VoteParams, input: &VoteInput, what: &str)
 fn gpu_votes_equal_cpu_votes_at_each_edge_of_the_histogram_pipelines() {
     // The pipelines' workgroup histograms hold 256, 1024 and MAX_BINS bins a side: each edge,
     // and one bin pair past it, where the next pipeline takes over.
-    let gpu = gpu();
     let (p, input) = random_input(21, 1500);
-    for n_bins in [2, 256, 258, 1024, 1026, MAX_BINS] {
-        let p = VoteParams { n_bins, ..p };
-        let what = format!("n_bins {n_bins}");
-        same_votes(&gpu, &p, &input, &what);
-        same_histograms(&gpu, &p, &input, &what);
+    for gpu in widths() {
+        for n_bins in [2, 256, 258, 1024, 1026, MAX_BINS] {
+            let p = VoteParams { n_bins, ..p };
+            let what = format!("n_bins {n_bins}");
+            same_votes(&gpu, &p, &input, &what);
+            same_histograms(&gpu, &p, &input, &what);
+        }
     }
 }
 
@@ -228,8 +247,11 @@ fn gpu_votes_equal_cpu_votes_in_many_chunks_at_the_largest_histogram_and_curvatu
     // MAX_CURV are the kernel's largest loops.
     let mut device = gpu().gpu().clone();
     device.max_binding = 0;
-    let chunked = GpuVote::on(device).unwrap();
-    for (seed, n) in [(11, 5000), (12, 9000)] {
+    for (lanes, (seed, n)) in [GPU_LANES, SOFTWARE_LANES]
+        .into_iter()
+        .zip([(11, 5000), (12, 9000)])
+    {
+        let chunked = GpuVote::with_lanes(device.clone(), lanes).unwrap();
         let (p, input) = random_input(seed, n);
         for (n_bins, max_curv) in [(MAX_BINS, MAX_CURV), (MAX_BINS, 0), (p.n_bins, MAX_CURV)] {
             let p = VoteParams {
@@ -240,7 +262,7 @@ fn gpu_votes_equal_cpu_votes_in_many_chunks_at_the_largest_histogram_and_curvatu
             assert_eq!(
                 chunked.vote(&p, &input).unwrap(),
                 CpuVote.vote(&p, &input).unwrap(),
-                "votes differ, seed {seed}, n_bins {n_bins}, max_curv {max_curv}"
+                "votes differ, {lanes} lanes, seed {seed}, n_bins {n_bins}, max_curv {max_curv}"
             );
         }
     }
