@@ -121,6 +121,28 @@ impl<P: VoteBackend> Fallback<P> {
     }
 }
 
+impl<P: VoteBackend> Fallback<P> {
+    /// `primary`'s answer until it first fails, then (and from then on) the CPU's.
+    fn either<T>(
+        &self,
+        primary: impl FnOnce(&P) -> Result<T>,
+        cpu: impl FnOnce() -> Result<T>,
+    ) -> Result<T> {
+        if !self.failed.load(Ordering::Relaxed) {
+            match primary(&self.primary) {
+                Ok(out) => return Ok(out),
+                Err(e) => {
+                    self.failed.store(true, Ordering::Relaxed);
+                    (self.notice)(&format!(
+                        "notice: {e}; running this and all later votes on the CPU backend"
+                    ));
+                }
+            }
+        }
+        cpu()
+    }
+}
+
 impl<P: VoteBackend> VoteBackend for Fallback<P> {
     fn name(&self) -> String {
         if self.failed.load(Ordering::Relaxed) {
@@ -131,18 +153,15 @@ impl<P: VoteBackend> VoteBackend for Fallback<P> {
     }
 
     fn vote(&self, params: &VoteParams, input: &VoteInput) -> Result<VoteOutput> {
-        if !self.failed.load(Ordering::Relaxed) {
-            match self.primary.vote(params, input) {
-                Ok(out) => return Ok(out),
-                Err(e) => {
-                    self.failed.store(true, Ordering::Relaxed);
-                    (self.notice)(&format!(
-                        "notice: {e}; running this and all later votes on the CPU backend"
-                    ));
-                }
-            }
-        }
-        CpuVote.vote(params, input)
+        self.either(|p| p.vote(params, input), || CpuVote.vote(params, input))
+    }
+
+    /// The primary's own tail (the GPU's from a sample), not the trait's every score sorted.
+    fn largest(&self, params: &VoteParams, input: &VoteInput, k: usize) -> Result<Vec<u32>> {
+        self.either(
+            |p| p.largest(params, input, k),
+            || CpuVote.largest(params, input, k),
+        )
     }
 
     fn device_seconds(&self) -> Option<f64> {
@@ -200,6 +219,11 @@ mod tests {
             assert!(m.contains("device was lost"), "{m}");
             NOTICES.fetch_add(1, Ordering::Relaxed);
         });
+        // The tail as well: the device's first, the CPU's once the device has failed.
+        let tail = CpuVote.largest(&params, &input, 7).unwrap();
+        for _ in 0..2 {
+            assert_eq!(f.largest(&params, &input, 7).unwrap(), tail);
+        }
         for _ in 0..3 {
             assert_eq!(f.vote(&params, &input).unwrap(), want);
         }

@@ -134,6 +134,12 @@ impl VoteBackend for Shared<'_> {
         }
     }
 
+    /// The inner backend's own tail (the GPU's from a sample, which floors most anchors), for
+    /// this run alone: the trait's would vote every anchor, shared.
+    fn largest(&self, params: &VoteParams, input: &VoteInput, k: usize) -> Result<Vec<u32>> {
+        self.inner.largest(params, input, k)
+    }
+
     fn device_seconds(&self) -> Option<f64> {
         self.inner.device_seconds()
     }
