@@ -187,7 +187,7 @@ fn better(s: u32, r: u32, bs: u32, br: u32) -> bool {
 
 // The peak of the anchor's votes: this invocation's best (score, rank) among its candidates.
 // The triangle sums are built a tile of bins at a time into workgroup memory, which the scan
-// reads: two loads a candidate, not six. Dense, the whole tile is written from the histogram,
+// reads: two sums a candidate, not six counts. Dense, the whole tile is written from the histogram,
 // one load a bin, and zeroed after. Sparse, the tile is zero but for the sums next to a touched
 // bin, which its votes add in (h to tri(m - 1) and tri(m + 1), 2h to tri(m)) and take out after:
 // an anchor costs its touched bins, not its bins. Each side's largest sum, an upper bound on
@@ -225,7 +225,7 @@ fn peak(sparse: bool, n_touched: u32, lid: u32) -> vec2<u32> {
     }
     var best = vec2<u32>(0u, 0u);
     for (var t = 0u; t < tiles; t++) {
-        // Row `side` holds tri(side, m) for m in k0 - mc .. k0 + TILE + mc.
+        // Row `side` holds tri(side, m) for m in k0 - mc .. k0 + width + mc.
         let k0 = t * TILE;
         let width = min(TILE, nb - k0);
         let len = width + 2u * mc;

@@ -43,8 +43,8 @@ const TILE: u32 = 512;
 /// its bins. A sparse anchor costs its touched bins (each adds its votes into the tile's sums,
 /// takes them out after and has its three neighbours scored at every offset, several loads a
 /// bin), a dense one its bins (each built from the histogram, scored and zeroed); on lavapipe
-/// the two cost the same near half as many partners as bins (the Table 1 scene's windows voted
-/// at 1, 2, 4 and 8: 2 and 1 the fastest and alike, `docs/performance.md`).
+/// the two cost the same near half as many partners as bins (the Table 1 scene's vote stage at
+/// 1, 2, 4 and 8: 2 and 1 the fastest and alike, `docs/performance.md`).
 const SPARSE: u32 = 2;
 
 /// Invocations a workgroup on a GPU: two NVIDIA warps, one AMD wavefront.

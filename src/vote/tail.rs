@@ -67,8 +67,9 @@ pub(crate) const STRIDE: usize = 8;
 
 /// The same `k` largest as `largest`, by whole batches of anchors at once, as a backend that
 /// votes many anchors in one dispatch (the GPU) needs them: a sample of every `STRIDE`-th
-/// anchor is voted at `floor`; its tail, scaled to the sample's size, less three standard
-/// deviations of the count, gives the floor the rest are voted at. Where fewer than `k` scores
+/// anchor is voted at `floor`; its score at rank `E + 3 sqrt(E)`, where `E = k |sample| /
+/// anchors` is the rank the whole's `k`-th largest takes in the sample on average (three
+/// standard deviations of that count deeper), gives the floor the rest are voted at. Where fewer than `k` scores
 /// reach it (a sample's tail above the whole's, which the margin makes rare), the rest are
 /// voted again at `floor`. Scores at or above the floor used are exact, so the `k` largest are
 /// the same whatever the sample. `vote(anchors, floor)` scores the listed anchors (`0` below
