@@ -6,6 +6,7 @@
 //! are not written again, but they anchor the tracks at the block's start, and a track of this
 //! block that shares photons with a track of the last one is the same target and keeps its id.
 //! An input of up to 1.5 `block` photons is one block: extracted whole, in any row order.
+//! With more than one thread, two blocks are extracted at a time (memory holds two blocks).
 
 use std::io::{BufReader, Read};
 use std::path::Path;
@@ -57,27 +58,40 @@ pub fn extract_csv(
         let io = |e: csv::Error| Error::io(&out.labels, std::io::Error::other(e));
         let mut wtr = csv::Writer::from_writer(w);
         wtr.write_record(&header).map_err(io)?;
-        // Extracts a block, writes its new rows; the ids of all its rows.
-        let mut finish = |blk: &Block, wtr: &mut csv::Writer<_>| -> Result<Vec<u32>> {
-            let ex = method.run(&blk.photons, cfg)?;
-            let ids = joiner.join(&ex, blk);
-            let labels: Vec<u32> = ex
-                .labels
-                .iter()
-                .map(|&l| if l == 0 { 0 } else { ids[l as usize - 1] })
-                .collect();
-            for (rec, &id) in blk.records.iter().zip(&labels).skip(blk.context()) {
-                labelled.write(wtr, rec, id).map_err(io)?;
-            }
-            if out.normal_points.is_some() {
-                let ctx = blk.context();
-                labelled_photons.0.extend(&blk.photons.t[ctx..]);
-                labelled_photons.1.extend(&blk.photons.range[ctx..]);
-                labelled_photons.2.extend(&labels[ctx..]);
-            }
-            passes.push(blk.report(input, ex));
-            Ok(labels)
+        // Writes a block's new rows from its extraction; the ids of all its rows.
+        let mut finish =
+            |blk: &Block, ex: Extraction, wtr: &mut csv::Writer<_>| -> Result<Vec<u32>> {
+                let ids = joiner.join(&ex, blk);
+                let labels: Vec<u32> = ex
+                    .labels
+                    .iter()
+                    .map(|&l| if l == 0 { 0 } else { ids[l as usize - 1] })
+                    .collect();
+                for (rec, &id) in blk.records.iter().zip(&labels).skip(blk.context) {
+                    labelled.write(wtr, rec, id).map_err(io)?;
+                }
+                if out.normal_points.is_some() {
+                    let ctx = blk.context;
+                    labelled_photons.0.extend(&blk.photons.t[ctx..]);
+                    labelled_photons.1.extend(&blk.photons.range[ctx..]);
+                    labelled_photons.2.extend(&labels[ctx..]);
+                }
+                passes.push(blk.report(input, ex));
+                Ok(labels)
+            };
+        // Where there are threads to share, two blocks are extracted at once: a block's
+        // extraction needs only its photons (its context's ids join its tracks after), and
+        // its serial stages then overlap the other's, for twice a block's memory. The block
+        // read whole and waiting for the next, with the row from which its successor's
+        // context starts.
+        let pairs = rayon::current_num_threads() > 1;
+        let run = |a: &Block, b: &Block| {
+            rayon::join(
+                || method.run(&a.photons, cfg),
+                || method.run(&b.photons, cfg),
+            )
         };
+        let mut held: Option<(Block, usize)> = None;
         let mut buf = Block::default();
         let mut record = csv::StringRecord::new();
         let early = |line: usize| {
@@ -100,7 +114,7 @@ pub fn extract_csv(
             }
             buf.photons.push(t, range);
             buf.records.push(record.clone());
-            let ctx = buf.context();
+            let ctx = buf.context;
             if buf.photons.len() < ctx + block + block / 2 {
                 continue;
             }
@@ -117,17 +131,43 @@ pub fn extract_csv(
             if let Some(k) = rest.photons.t.iter().position(|&t| t < until) {
                 return Err(early(rest.line(k)));
             }
-            let ids = finish(&buf, &mut wtr)?;
             let from = buf.cut(cut - block / 4).unwrap_or(cut);
-            buf = buf.next(from, ids, until, rest);
+            let mut next = buf.successor(from, until, rest);
+            match held.take() {
+                None if pairs => held = Some((buf, from)),
+                None => {
+                    let ex = method.run(&buf.photons, cfg)?;
+                    let ids = finish(&buf, ex, &mut wtr)?;
+                    next.written = ids[from..].to_vec();
+                }
+                Some((first, first_from)) => {
+                    let (a, b) = run(&first, &buf);
+                    let ids = finish(&first, a?, &mut wtr)?;
+                    buf.written = ids[first_from..].to_vec();
+                    let ids = finish(&buf, b?, &mut wtr)?;
+                    next.written = ids[from..].to_vec();
+                }
+            }
+            buf = next;
         }
-        if buf.photons.len() == buf.context() {
+        if buf.photons.len() == buf.context {
             return Err(Error::file(
                 input,
                 "the file has a header but no photon rows",
             ));
         }
-        finish(&buf, &mut wtr)?;
+        match held {
+            None => {
+                let ex = method.run(&buf.photons, cfg)?;
+                finish(&buf, ex, &mut wtr)?;
+            }
+            Some((first, first_from)) => {
+                let (a, b) = run(&first, &buf);
+                let ids = finish(&first, a?, &mut wtr)?;
+                buf.written = ids[first_from..].to_vec();
+                finish(&buf, b?, &mut wtr)?;
+            }
+        }
         wtr.flush().map_err(|e| Error::io(&out.labels, e))
     })?;
     if let Some(p) = &out.trajectories {
@@ -147,11 +187,13 @@ pub fn extract_csv(
     })
 }
 
-/// The rows of one block as read (for the labelled copy) and its photons; the first
-/// `written.len()` rows are context, labelled (with these ids) and written by the block before.
+/// The rows of one block as read (for the labelled copy) and its photons; the first `context`
+/// rows are context, labelled (with the ids `written`, known once the block before is done)
+/// and written by the block before.
 struct Block {
     photons: Photons,
     records: Vec<csv::StringRecord>,
+    context: usize,
     written: Vec<u32>,
     /// The latest epoch written (-inf for the first block).
     written_until: f64,
@@ -162,6 +204,7 @@ impl Default for Block {
         Block {
             photons: Photons::default(),
             records: Vec::new(),
+            context: 0,
             written: Vec::new(),
             written_until: f64::NEG_INFINITY,
         }
@@ -169,10 +212,6 @@ impl Default for Block {
 }
 
 impl Block {
-    fn context(&self) -> usize {
-        self.written.len()
-    }
-
     /// The first row at or after `at` whose epoch differs from the row before it: a cut
     /// there never splits a pulse.
     fn cut(&self, at: usize) -> Option<usize> {
@@ -192,16 +231,23 @@ impl Block {
         }
     }
 
-    /// The next block: this one's rows from `from` on (labelled `ids`, written up to epoch
-    /// `until`) as context, then `rest`.
-    fn next(mut self, from: usize, ids: Vec<u32>, until: f64, mut rest: Block) -> Block {
-        let mut ctx = self.split_off(from);
-        ctx.photons.t.append(&mut rest.photons.t);
-        ctx.photons.range.append(&mut rest.photons.range);
-        ctx.records.append(&mut rest.records);
-        ctx.written = ids[from..].to_vec();
-        ctx.written_until = until;
-        ctx
+    /// The next block: copies of this one's rows from `from` on (written up to epoch `until`)
+    /// as context, then `rest`; the context's ids are this block's, once it is done.
+    fn successor(&self, from: usize, until: f64, mut rest: Block) -> Block {
+        let mut next = Block {
+            photons: Photons {
+                t: self.photons.t[from..].to_vec(),
+                range: self.photons.range[from..].to_vec(),
+            },
+            records: self.records[from..].to_vec(),
+            context: self.photons.len() - from,
+            written_until: until,
+            ..Block::default()
+        };
+        next.photons.t.append(&mut rest.photons.t);
+        next.photons.range.append(&mut rest.photons.range);
+        next.records.append(&mut rest.records);
+        next
     }
 
     fn line(&self, k: usize) -> usize {
@@ -210,7 +256,7 @@ impl Block {
 
     /// The block's report (its new rows), without its labels (they are written already).
     fn report(&self, input: &Path, mut ex: Extraction) -> PassReport {
-        let ctx = self.context();
+        let ctx = self.context;
         let signal = ex.labels[ctx..].iter().filter(|&&l| l != 0).count();
         ex.labels = Vec::new();
         let n = self.photons.len();
@@ -264,7 +310,7 @@ impl Joiner {
             }
         }
         // A new target needs photons of its own among the new rows.
-        let ctx = blk.context();
+        let ctx = blk.context;
         for (k, id) in ids.iter_mut().enumerate() {
             if *id == 0 && ex.labels[ctx..].contains(&(k as u32 + 1)) {
                 self.next_id += 1;
