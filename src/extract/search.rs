@@ -161,7 +161,8 @@ fn as_published(
 }
 
 /// VBSPC over all photons of one pass. Where the photon triples search it (a wide gate over
-/// minutes), at two jitters (`jitters`), the more likely result kept.
+/// minutes) and the configured jitter finds no track in every block, at two jitters
+/// (`jitters`), the more likely result kept.
 pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Result<Extraction> {
     let clock = Instant::now();
     let Some(pass) = prepare(photons, cfg)? else {
@@ -187,12 +188,18 @@ pub fn extract(photons: &Photons, cfg: &Config, backend: &dyn VoteBackend) -> Re
         jitter: WIDER * cfg.jitter,
         ..half.clone()
     };
-    // The two searches are independent: one a thread.
-    let (at, wider) = rayon::join(
-        || searched(pass.clone(), photons.len(), &half, backend, timings),
-        || searched(pass.clone(), photons.len(), &wide, backend, Vec::new()),
-    );
-    let (at, wider) = (at?, wider?);
+    let at = searched(pass.clone(), photons.len(), &half, backend, timings)?;
+    // A track with evidence in every block (a dense pass's) is the pass's whole story at the
+    // station's jitter, as it is for the track-before-detect search.
+    let members = |k: usize| -> Vec<usize> {
+        (0..pass.len())
+            .filter(|&i| at.labels[pass.idx[i] as usize] == k as u32 + 1)
+            .collect()
+    };
+    if (0..at.tracks.len()).any(|k| dense(&pass, cfg, &members(k))) {
+        return Ok(at);
+    }
+    let wider = searched(pass.clone(), photons.len(), &wide, backend, Vec::new())?;
     // The configured jitter is the station's word: the wider one must be as much more likely
     // as a detection must be than chance.
     let evidence = likelihood(&pass, &wider) - likelihood(&pass, &at);
