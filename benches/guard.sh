@@ -7,6 +7,8 @@
 # extraction's code). The figures:
 #   - dense pass 10 s, 40 s: `extract` of a 2 kHz, 0 dB CRD pass (benches/crd-night.toml),
 #     per record; their ratio shows a stage that grows faster than the records;
+#   - dense pass 600 s: the whole pass of benches/crd_night.sh, per record, where its gate over
+#     the pass is wide enough for the searches of sparse passes to apply;
 #   - Table 1, headline: `extract` of the presets, whole process.
 # A figure more than 3 times its recorded ratio is a regression (exit status 1); --record
 # writes the ratios measured now as the new record. Needs python3 (standard library only).
@@ -21,6 +23,7 @@ trap 'rm -rf "$tmp"' EXIT
 cd "$tmp"
 "$bin" simulate --scenario "$root/benches/crd-night.toml" --duration 10 -o d10.frd -q
 "$bin" simulate --scenario "$root/benches/crd-night.toml" --duration 40 -o d40.frd -q
+"$bin" simulate --scenario "$root/benches/crd-night.toml" -o d600.frd -q
 "$bin" simulate --preset table1 -o t1.csv -q
 "$bin" simulate --preset headline -o hl.csv -q
 python3 - "$bin" "$root/benches/guard.tsv" "$record" <<'PY'
@@ -41,9 +44,11 @@ def records(path):
 yard = median_s(["simulate", "--preset", "night", "--duration", "3600", "-o", "yard.csv", "-q"])
 extract = lambda f: median_s(["extract", f, "-o", "l.csv", "--backend", "cpu", "-q"])
 d10, d40 = extract("d10.frd") / records("d10.frd"), extract("d40.frd") / records("d40.frd")
+d600 = extract("d600.frd") / records("d600.frd")
 now = {
     "dense pass 10 s, per record": d10 / yard,
     "dense pass 40 s, per record": d40 / yard,
+    "dense pass 600 s, per record": d600 / yard,
     "dense 40 s over 10 s, per record": d40 / d10,
     "Table 1, whole process": extract("t1.csv") / yard,
     "headline, whole process": extract("hl.csv") / yard,
