@@ -11,11 +11,18 @@ use crate::fit::{fit_bic, Piecewise};
 /// Rounds of refinement and pruning, at most: a track regrown after a cut can jump again.
 const SETTLE_ROUNDS: usize = 3;
 
+/// The share of a track's explained photons that a regrowth must add to replace it: less is the
+/// flicker of the photons at the band's edge between two fits of the same track (on a dense
+/// pass, tens of half a million), not a different track, and refining on it would regrow the
+/// whole track again and again for nothing.
+const GAIN: f64 = 1e-3;
+
 /// A track grown from a local seed can drift where its photons thin out; grown again from every
 /// photon near its whole fit, over the pass, it starts with its full extent in view, as a global
 /// seed would. "Near" is twice and four times the growth's own candidate window (six spreads),
 /// as the drift is unknown, and twice it about one curve through all the track's photons; the
-/// regrown track that explains the most photons replaces the first where it explains more.
+/// regrown track that explains the most photons replaces the first where it explains more
+/// (by `GAIN`).
 /// Says whether any track changed.
 pub(crate) fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg: &Config) -> bool {
     let mut changed = false;
@@ -46,7 +53,7 @@ pub(crate) fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg
                         .as_ref()
                         .map_or(&entry.1.fit, |r: &(_, Track)| &r.1.fit);
                     if let Some((n, r)) = regrown(fit, wide) {
-                        if n > best.0 {
+                        if n > best.0 * (1.0 + GAIN) {
                             best = (n, Some(r));
                         }
                     }
@@ -56,7 +63,7 @@ pub(crate) fn refine(pass: &Pass, found: &mut [(Vec<usize>, Track)], w: f64, cfg
             || whole.as_ref().and_then(|fit| regrown(fit, 12.0 * sigma)),
         );
         if let Some((n, r)) = whole {
-            if n > best {
+            if n > best * (1.0 + GAIN) {
                 better = Some(r);
             }
         }
