@@ -85,11 +85,21 @@ pub fn extract_csv(
         // read whole and waiting for the next, with the row from which its successor's
         // context starts.
         let pairs = rayon::current_num_threads() > 1;
-        let run = |a: &Block, b: &Block| {
-            rayon::join(
-                || method.run(&a.photons, cfg),
-                || method.run(&b.photons, cfg),
-            )
+        // Extracts and writes `blk`, after the block `held` (then both at once); `blk`'s ids.
+        let mut done = |held: Option<(Block, usize)>,
+                        blk: &mut Block,
+                        wtr: &mut csv::Writer<_>|
+         -> Result<Vec<u32>> {
+            let Some((first, from)) = held else {
+                let ex = method.run(&blk.photons, cfg)?;
+                return finish(blk, ex, wtr);
+            };
+            let (a, b) = rayon::join(
+                || method.run(&first.photons, cfg),
+                || method.run(&blk.photons, cfg),
+            );
+            blk.written = finish(&first, a?, wtr)?[from..].to_vec();
+            finish(blk, b?, wtr)
         };
         let mut held: Option<(Block, usize)> = None;
         let mut buf = Block::default();
@@ -133,20 +143,10 @@ pub fn extract_csv(
             }
             let from = buf.cut(cut - block / 4).unwrap_or(cut);
             let mut next = buf.successor(from, until, rest);
-            match held.take() {
-                None if pairs => held = Some((buf, from)),
-                None => {
-                    let ex = method.run(&buf.photons, cfg)?;
-                    let ids = finish(&buf, ex, &mut wtr)?;
-                    next.written = ids[from..].to_vec();
-                }
-                Some((first, first_from)) => {
-                    let (a, b) = run(&first, &buf);
-                    let ids = finish(&first, a?, &mut wtr)?;
-                    buf.written = ids[first_from..].to_vec();
-                    let ids = finish(&buf, b?, &mut wtr)?;
-                    next.written = ids[from..].to_vec();
-                }
+            if pairs && held.is_none() {
+                held = Some((buf, from));
+            } else {
+                next.written = done(held.take(), &mut buf, &mut wtr)?[from..].to_vec();
             }
             buf = next;
         }
@@ -156,18 +156,7 @@ pub fn extract_csv(
                 "the file has a header but no photon rows",
             ));
         }
-        match held {
-            None => {
-                let ex = method.run(&buf.photons, cfg)?;
-                finish(&buf, ex, &mut wtr)?;
-            }
-            Some((first, first_from)) => {
-                let (a, b) = run(&first, &buf);
-                let ids = finish(&first, a?, &mut wtr)?;
-                buf.written = ids[first_from..].to_vec();
-                finish(&buf, b?, &mut wtr)?;
-            }
-        }
+        done(held, &mut buf, &mut wtr)?;
         wtr.flush().map_err(|e| Error::io(&out.labels, e))
     })?;
     if let Some(p) = &out.trajectories {
